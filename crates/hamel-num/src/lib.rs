@@ -1,0 +1,9 @@
+//! hamel-num: numerics that know nothing of symbols.
+//!
+//! Every analysis is a free function over `&impl Dynamics` with a `Default` options struct and
+//! a typed result. Depends on no symbolic code, so a hand-written model reaches the numerics
+//! through the same trait as a derived one.
+
+pub mod dynamics;
+
+pub use dynamics::{Dynamics, Jacobian, Periodic};
