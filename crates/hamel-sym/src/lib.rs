@@ -1,1 +1,10 @@
-// hamel-sym
+//! hamel-sym: a fast symbolic expression engine for equations of motion.
+//!
+//! - [`expr`]: the arena of hash-consed nodes ([`ExprId`], [`Context`]) and canonical constructors;
+//! - [`number`]: exact rationals and floats.
+
+pub mod expr;
+pub mod number;
+
+pub use expr::{Context, ExprId, Func, Node, SymbolId, SymbolKind};
+pub use number::Number;
