@@ -1,0 +1,382 @@
+//! Plots for hamel results, written as PNG or SVG (chosen by the file extension) from the
+//! same drawing code.
+//!
+//! Four kinds:
+//! * [`plot_time_history`]: signals against time, one or more panels side by side
+//!   (e.g. nonlinear model | linearised model), optionally on a shared y range;
+//! * [`plot_lines`]: x–y curves with a legend (frequency / damping / boundaries against a
+//!   parameter), one or more panels;
+//! * [`plot_root_locus`]: complex eigenvalues in the plane, coloured by a parameter (with a
+//!   colour bar) or by mode (with a legend);
+//! * [`plot_stability_chart`]: a heat map of a scalar per grid cell with a diverging colour
+//!   scale centred on the neutral value (blue stable, red unstable), boundary curves drawn
+//!   over it, a colour bar and a legend.
+//!
+//! Text is set in Liberation Sans, embedded in the crate (`assets/LiberationSans-*.ttf`,
+//! SIL Open Font License 1.1, see `assets/LICENSE`) and registered with plotters' ab_glyph
+//! renderer, so plots render identically on a bare CI machine without system fonts. SVG
+//! files name the family `Liberation Sans, Arial, Helvetica, sans-serif`, so viewers use a
+//! metric-compatible font.
+//!
+//! Data problems are [`PlotError`] values, never panics: empty data names the series;
+//! non-finite samples are skipped (lines are broken at them) and only data without any
+//! finite sample is an error.
+
+mod colour;
+mod draw;
+mod lines;
+mod map;
+mod root_locus;
+
+pub use colour::Rgb;
+pub use lines::{plot_lines, plot_time_history, Curve, LinePanel, Signal, TimePanel};
+pub use map::{plot_stability_chart, ScalarGrid, StabilityChart};
+pub use root_locus::{
+    plot_root_locus, RootColouring, RootLocus, RootLocusPoint, StabilityBoundary,
+};
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Font family name under which the embedded font is registered (also written into SVG).
+pub(crate) const FONT_FAMILY: &str = "Liberation Sans, Arial, Helvetica, sans-serif";
+
+static FONT_REGULAR: &[u8] = include_bytes!("../../assets/LiberationSans-Regular.ttf");
+static FONT_BOLD: &[u8] = include_bytes!("../../assets/LiberationSans-Bold.ttf");
+
+/// What went wrong while making a plot.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlotError {
+    /// The output file's extension is neither `.png` nor `.svg`.
+    #[error("cannot plot to {path}: unknown file type (expected a .png or .svg extension)")]
+    UnknownFormat {
+        /// The path given.
+        path: PathBuf,
+    },
+    /// A series, panel or grid has no data at all.
+    #[error("plot {plot:?}: {what} {name:?} is empty")]
+    Empty {
+        /// Plot title.
+        plot: String,
+        /// `"series"`, `"panel"`, `"plot"` or `"grid"`.
+        what: &'static str,
+        /// Name of the empty thing.
+        name: String,
+    },
+    /// A series has samples but none of them is finite.
+    #[error("plot {plot:?}: series {series:?} has no finite samples (all NaN or infinite)")]
+    NoFiniteData {
+        /// Plot title.
+        plot: String,
+        /// Series name.
+        series: String,
+    },
+    /// Paired data have different lengths.
+    #[error("plot {plot:?}: series {series:?} has {x_len} x values but {y_len} y values")]
+    LengthMismatch {
+        /// Plot title.
+        plot: String,
+        /// Series name.
+        series: String,
+        /// Number of x (or time) values.
+        x_len: usize,
+        /// Number of y values.
+        y_len: usize,
+    },
+    /// Some other input is invalid (grid not increasing, bad axis range, ...).
+    #[error("plot {plot:?}: {message}")]
+    InvalidData {
+        /// Plot title.
+        plot: String,
+        /// What is wrong, and what was expected.
+        message: String,
+    },
+    /// The embedded font could not be loaded (a build problem, not a user error).
+    #[error("embedded font could not be registered with plotters")]
+    Font,
+    /// Rendering or writing the file failed.
+    #[error("could not draw {path}: {message}")]
+    Draw {
+        /// The output file.
+        path: PathBuf,
+        /// The backend's message.
+        message: String,
+    },
+}
+
+/// Sizes and widths shared by all plots. Pixel sizes refer to the PNG; SVG uses the same
+/// numbers as user units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotStyle {
+    /// Width of one panel (including its axis labels and legend) in px.
+    pub panel_width: u32,
+    /// Height of one panel in px.
+    pub panel_height: u32,
+    /// Panels per row; `0` puts all panels in one row.
+    pub columns: usize,
+    /// Use one y range for all panels (for side-by-side comparisons).
+    pub share_y: bool,
+    /// Font size of axis labels and legend entries in px (tick labels are 0.85 of it,
+    /// panel titles 1.1, the figure title 1.3).
+    pub font_size: f64,
+    /// Line width in px.
+    pub line_width: u32,
+    /// Marker radius in px.
+    pub marker_size: u32,
+    /// Draw light grid lines.
+    pub grid: bool,
+}
+
+impl Default for PlotStyle {
+    fn default() -> Self {
+        Self {
+            panel_width: 900,
+            panel_height: 560,
+            columns: 0,
+            share_y: false,
+            font_size: 18.0,
+            line_width: 2,
+            marker_size: 4,
+            grid: true,
+        }
+    }
+}
+
+/// An axis: quantity name and unit (shown as `label [unit]`), optionally a fixed range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Quantity, e.g. `"pitch angle"` or `"U"`.
+    pub label: String,
+    /// Unit, e.g. `"rad"` or `"m/s"`; empty for none.
+    pub unit: String,
+    /// Fixed (min, max); `None` fits the data with a small margin.
+    pub range: Option<(f64, f64)>,
+}
+
+impl Axis {
+    /// An axis `label [unit]` fitted to the data.
+    pub fn new(label: impl Into<String>, unit: impl Into<String>) -> Self {
+        Self {
+            label: label.into(),
+            unit: unit.into(),
+            range: None,
+        }
+    }
+
+    /// The time axis `t [s]`.
+    pub fn time() -> Self {
+        Self::new("t", "s")
+    }
+
+    /// Fix the axis range to `min..max`.
+    pub fn with_range(mut self, min: f64, max: f64) -> Self {
+        self.range = Some((min, max));
+        self
+    }
+
+    /// The text shown on the axis.
+    pub fn text(&self) -> String {
+        if self.unit.is_empty() {
+            self.label.clone()
+        } else {
+            format!("{} [{}]", self.label, self.unit)
+        }
+    }
+}
+
+/// How a curve is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LineKind {
+    /// A solid line.
+    #[default]
+    Solid,
+    /// A dashed line.
+    Dashed,
+    /// Markers only.
+    Markers,
+    /// A solid line with markers at the samples.
+    LineMarkers,
+}
+
+fn fonts() -> Result<(), PlotError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        use plotters::style::{register_font, FontStyle};
+        register_font(FONT_FAMILY, FontStyle::Normal, FONT_REGULAR).is_ok()
+            && register_font(FONT_FAMILY, FontStyle::Bold, FONT_BOLD).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::Font)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Png,
+    Svg,
+}
+
+fn format_of(path: &Path) -> Result<Format, PlotError> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .as_deref()
+    {
+        Some("png") => Ok(Format::Png),
+        Some("svg") => Ok(Format::Svg),
+        _ => Err(PlotError::UnknownFormat {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+/// A drawing that can be rendered on any plotters backend.
+pub(crate) trait Figure {
+    /// Total size in px.
+    fn size(&self) -> (u32, u32);
+    /// Draw onto `root` (already filled white).
+    fn draw<DB: plotters::prelude::DrawingBackend>(
+        &self,
+        root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), draw::DrawError>;
+}
+
+/// Render `fig` to `path` (PNG or SVG by extension), atomically.
+pub(crate) fn render(path: &Path, fig: &impl Figure) -> Result<(), PlotError> {
+    use plotters::prelude::*;
+    let format = format_of(path)?;
+    fonts()?;
+    let size = fig.size();
+    let draw_err = |message: String| PlotError::Draw {
+        path: path.to_path_buf(),
+        message,
+    };
+    match format {
+        Format::Png => {
+            let tmp = crate::results::temp_sibling(path);
+            let result = (|| {
+                let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+                root.fill(&WHITE).map_err(|e| e.to_string())?;
+                fig.draw(&root).map_err(|e| e.0)?;
+                root.present().map_err(|e| e.to_string())?;
+                drop(root);
+                std::fs::rename(&tmp, path).map_err(|e| format!("rename into place: {e}"))
+            })();
+            if result.is_err() {
+                let _ = std::fs::remove_file(&tmp);
+            }
+            result.map_err(draw_err)
+        }
+        Format::Svg => {
+            let mut text = String::new();
+            {
+                let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
+                root.fill(&WHITE).map_err(|e| draw_err(e.to_string()))?;
+                fig.draw(&root).map_err(|e| draw_err(e.0))?;
+                root.present().map_err(|e| draw_err(e.to_string()))?;
+            }
+            crate::results::write_file_atomic(path, text.as_bytes())
+                .map_err(|e| draw_err(e.to_string()))
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_util {
+    use std::path::{Path, PathBuf};
+
+    /// A fresh temp folder for plot tests; with `HAMEL_KEEP_PLOTS=DIR` set, plots go to
+    /// `DIR/<tag>` and are kept for inspection.
+    pub fn temp_dir(tag: &str) -> PathBuf {
+        let p = match std::env::var_os("HAMEL_KEEP_PLOTS") {
+            Some(d) => PathBuf::from(d).join(tag),
+            None => crate::results::tests::unique_temp_path(tag),
+        };
+        std::fs::create_dir_all(&p).unwrap();
+        p
+    }
+
+    /// Remove a test folder unless plots are kept.
+    pub fn cleanup(dir: &Path) {
+        if std::env::var_os("HAMEL_KEEP_PLOTS").is_none() {
+            std::fs::remove_dir_all(dir).unwrap();
+        }
+    }
+
+    /// Check a rendered PNG: exists, PNG magic, at least `min_bytes`.
+    pub fn check_png(path: &Path, min_bytes: usize) {
+        let bytes = std::fs::read(path).unwrap();
+        assert!(
+            bytes.len() >= min_bytes,
+            "{}: {} bytes",
+            path.display(),
+            bytes.len()
+        );
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    }
+
+    /// Check a rendered SVG has a text element reading exactly each of `texts`.
+    pub fn check_svg(path: &Path, texts: &[&str]) -> String {
+        let svg = std::fs::read_to_string(path).unwrap();
+        assert!(svg.starts_with("<svg"), "{}", &svg[..svg.len().min(100)]);
+        assert!(svg.trim_end().ends_with("</svg>"));
+        for t in texts {
+            let escaped = t
+                .replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;");
+            assert!(
+                svg.contains(&format!(">\n{escaped}\n</text>")),
+                "{} lacks text {t:?}",
+                path.display()
+            );
+        }
+        svg
+    }
+
+    /// No hidden temporary files (from atomic writes) are left in `dir`.
+    pub fn no_leftover_temp_files(dir: &Path) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            assert!(!name.starts_with('.'), "temporary file left: {name}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_extension_is_an_error() {
+        for p in ["out.pdf", "out", "out.png.txt"] {
+            let e = format_of(Path::new(p)).unwrap_err();
+            assert!(matches!(e, PlotError::UnknownFormat { .. }), "{p}");
+            assert!(e.to_string().contains(".png or .svg"));
+        }
+        assert_eq!(format_of(Path::new("a/B.PNG")).unwrap(), Format::Png);
+        assert_eq!(format_of(Path::new("b.svg")).unwrap(), Format::Svg);
+    }
+
+    #[test]
+    fn embedded_font_registers_and_measures_text() {
+        use plotters::style::{FontDesc, FontStyle};
+        fonts().unwrap();
+        let font = FontDesc::new(FONT_FAMILY.into(), 20.0, FontStyle::Normal);
+        let (w_short, _) = font.box_size("ω").unwrap();
+        let (w_long, h) = font.box_size("damping ratio ζ [-]").unwrap();
+        assert!(
+            w_short > 0 && w_long > 5 * w_short && h > 10,
+            "{w_short} {w_long} {h}"
+        );
+    }
+
+    #[test]
+    fn axis_text_has_units() {
+        assert_eq!(Axis::time().text(), "t [s]");
+        assert_eq!(Axis::new("damping ratio", "").text(), "damping ratio");
+    }
+}
