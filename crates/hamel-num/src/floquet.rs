@@ -1,0 +1,606 @@
+//! Floquet analysis of a periodic system `x' = f(t, x, p)`, `f(t + T) = f(t)`.
+//!
+//! The monodromy matrix `M = X(T)` comes from the variational equations
+//! `X' = J(t, x(t)) X`, `X(0) = I`, integrated together with the base solution `x(t)` and
+//! `∫₀ᵀ tr J dt`. The Floquet multipliers are the eigenvalues `μ` of `M`, the exponents are
+//! `ln(μ)/T` (1/s, principal logarithm), and Liouville's formula `det M = exp(∫ tr J dt)` is
+//! reported as an accuracy check.
+//!
+//! For a system linear in the states any base state gives the same monodromy; for a nonlinear
+//! one the base state must lie on a periodic orbit, which [`FloquetOptions::shooting`] finds by
+//! Newton's method on `x(T) - x(0) = 0` (the Jacobian of that residual is `M - I`).
+//!
+//! | symbol | meaning | unit |
+//! |---|---|---|
+//! | `T` | period | s |
+//! | `M` | monodromy matrix, row-major `M[i n + j] = ∂x_i(T)/∂x_j(0)` | - |
+//! | `μ` | Floquet multiplier | - |
+//! | `λ = ln μ / T` | Floquet exponent | 1/s |
+
+use crate::dynamics::{Dynamics, Jacobian, Periodic};
+use crate::ode::dop853::Dop853Stepper;
+use crate::ode::driver::{integrate, Attempt, OdeRhs, Stepper};
+use crate::ode::lu::{lu_factor, lu_solve};
+use crate::ode::{OdeError, OdeOptions, OdeStats, Output};
+use faer::c64;
+use thiserror::Error;
+
+/// How the variational equations are integrated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FloquetMethod {
+    /// Adaptive DOP853 with these tolerances.
+    Adaptive(OdeOptions),
+    /// DOP853 with this many equal steps over the period (no error control; the cheapest
+    /// choice for charts over many parameter cells once the step count has been verified).
+    FixedStep(usize),
+}
+
+/// Settings of the Newton shooting for a periodic orbit.
+///
+/// | setting | type | default | meaning |
+/// |---|---|---|---|
+/// | `tol` | f64 | 1e-10 | converged when `‖x(T) - x(0)‖∞ <= tol (1 + ‖x(0)‖∞)` |
+/// | `max_iterations` | usize | 25 | Newton iterations before [`FloquetError::ShootingNotConverged`] |
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShootingOptions {
+    /// Convergence tolerance on the periodicity residual (relative to `1 + ‖x(0)‖∞`).
+    pub tol: f64,
+    /// Largest number of Newton iterations.
+    pub max_iterations: usize,
+}
+
+impl Default for ShootingOptions {
+    fn default() -> Self {
+        Self {
+            tol: 1e-10,
+            max_iterations: 25,
+        }
+    }
+}
+
+/// Settings of [`floquet`].
+///
+/// | setting | type | default | meaning |
+/// |---|---|---|---|
+/// | `period` | f64 | NaN (must be set) | period `T` of the system (s) |
+/// | `method` | [`FloquetMethod`] | adaptive DOP853, rtol 1e-10, atol 1e-12 | integration of the variational equations |
+/// | `linear_in_states` | bool | false | the system is linear in `x`: skip the base solution, evaluate `J(t, x0)` |
+/// | `shooting` | Option<[`ShootingOptions`]> | None | find the periodic orbit from `base_state` first |
+/// | `check_period` | bool | false | verify `f(t + T) = f(t)` at sample times and states |
+/// | `stability_tol` | f64 | 1e-6 | `max|μ| < 1 - tol` stable, `> 1 + tol` unstable, else marginal |
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloquetOptions {
+    /// Period `T` (s).
+    pub period: f64,
+    /// Integration of the variational equations.
+    pub method: FloquetMethod,
+    /// The system is linear in the states (the Jacobian does not depend on `x`).
+    pub linear_in_states: bool,
+    /// Newton shooting for the periodic orbit, if wanted.
+    pub shooting: Option<ShootingOptions>,
+    /// Check that `T` is a period of the right-hand side before integrating.
+    pub check_period: bool,
+    /// Band around `|μ| = 1` reported as marginal.
+    pub stability_tol: f64,
+}
+
+impl Default for FloquetOptions {
+    fn default() -> Self {
+        Self {
+            period: f64::NAN,
+            method: FloquetMethod::Adaptive(OdeOptions {
+                rtol: 1e-10,
+                atol: 1e-12,
+                ..OdeOptions::default()
+            }),
+            linear_in_states: false,
+            shooting: None,
+            check_period: false,
+            stability_tol: 1e-6,
+        }
+    }
+}
+
+impl FloquetOptions {
+    /// Defaults with period `T` (s).
+    pub fn with_period(period: f64) -> Self {
+        Self {
+            period,
+            ..Self::default()
+        }
+    }
+    /// Defaults with the period the system declares, checked against its right-hand side.
+    pub fn for_periodic<D: Periodic + ?Sized>(sys: &D, p: &[f64]) -> Self {
+        Self {
+            period: sys.period(p),
+            check_period: true,
+            ..Self::default()
+        }
+    }
+}
+
+/// Stability of the periodic solution from the largest multiplier modulus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Stability {
+    /// `max|μ| < 1 - stability_tol`: perturbations decay.
+    Stable,
+    /// `max|μ|` within `stability_tol` of 1 (undamped, or on a boundary).
+    Marginal,
+    /// `max|μ| > 1 + stability_tol`: perturbations grow.
+    Unstable,
+}
+
+/// Result of a Floquet analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FloquetResult {
+    /// Period `T` (s).
+    pub period: f64,
+    /// Number of states `n`.
+    pub nstates: usize,
+    /// Base state at `t = 0` (on the periodic orbit if shooting was used).
+    pub orbit_start: Vec<f64>,
+    /// Base state at `t = T` (equal to `orbit_start` on a periodic orbit).
+    pub orbit_end: Vec<f64>,
+    /// Monodromy matrix, row-major `n × n`.
+    pub monodromy: Vec<f64>,
+    /// Floquet multipliers (eigenvalues of the monodromy), by decreasing modulus.
+    pub multipliers: Vec<c64>,
+    /// Floquet exponents `ln(μ)/T` (1/s), principal logarithm, in the order of `multipliers`.
+    pub exponents: Vec<c64>,
+    /// Largest multiplier modulus.
+    pub max_abs_multiplier: f64,
+    /// Stability classification.
+    pub stability: Stability,
+    /// `det M` from the computed monodromy.
+    pub det_monodromy: f64,
+    /// `∫₀ᵀ tr J dt`.
+    pub trace_integral: f64,
+    /// `exp(∫₀ᵀ tr J dt)`, which equals `det M` (Liouville).
+    pub liouville_det: f64,
+    /// Newton iterations used by the shooting (0 without shooting).
+    pub shooting_iterations: usize,
+    /// Integration work, summed over all runs.
+    pub stats: OdeStats,
+}
+
+impl FloquetResult {
+    /// Relative Liouville residual `|det M - exp(∫tr J)| / exp(∫tr J)`.
+    pub fn liouville_error(&self) -> f64 {
+        (self.det_monodromy - self.liouville_det).abs() / self.liouville_det.abs().max(f64::MIN_POSITIVE)
+    }
+}
+
+/// Why a Floquet analysis failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FloquetError {
+    #[error("the period must be positive and finite (got T = {period} s)")]
+    InvalidPeriod { period: f64 },
+    #[error("T = {period} s is not a period of the system: f(t + T) differs from f(t) in the derivative of `{state}` at t = {t} s (by {difference:e})")]
+    NotAPeriod {
+        period: f64,
+        t: f64,
+        state: String,
+        difference: f64,
+    },
+    #[error("invalid input: {what}")]
+    InvalidInput { what: String },
+    #[error("integration over the period failed: {0}")]
+    Integration(#[from] OdeError),
+    #[error("eigenvalues of the monodromy matrix failed: {what}")]
+    Eigen { what: String },
+    #[error("shooting for the periodic orbit did not converge in {iterations} iterations (residual {residual:e})")]
+    ShootingNotConverged { iterations: usize, residual: f64 },
+    #[error("shooting matrix M - I is singular (a multiplier is 1: autonomous system or bifurcation point)")]
+    ShootingSingular,
+}
+
+/// Where the Jacobian of the variational equations comes from.
+trait JacSource<D: ?Sized> {
+    fn eval(&mut self, sys: &D, t: f64, x: &[f64], p: &[f64], jac: &mut [f64]) -> usize;
+}
+
+/// The system's exact [`Jacobian`].
+struct ExactJac;
+
+impl<D: Jacobian + ?Sized> JacSource<D> for ExactJac {
+    #[inline]
+    fn eval(&mut self, sys: &D, t: f64, x: &[f64], p: &[f64], jac: &mut [f64]) -> usize {
+        sys.jacobian_into(t, x, p, jac);
+        0
+    }
+}
+
+/// Central finite differences with step `eps^(1/3) max(|x_j|, 1)`.
+struct CentralFd {
+    xw: Vec<f64>,
+    fp: Vec<f64>,
+    fm: Vec<f64>,
+}
+
+impl<D: Dynamics + ?Sized> JacSource<D> for CentralFd {
+    fn eval(&mut self, sys: &D, t: f64, x: &[f64], p: &[f64], jac: &mut [f64]) -> usize {
+        let n = x.len();
+        self.xw.copy_from_slice(x);
+        for j in 0..n {
+            let h = f64::EPSILON.cbrt() * x[j].abs().max(1.0);
+            self.xw[j] = x[j] + h;
+            let hp = self.xw[j] - x[j];
+            sys.rhs_into(t, &self.xw, p, &mut self.fp);
+            self.xw[j] = x[j] - h;
+            let hm = x[j] - self.xw[j];
+            sys.rhs_into(t, &self.xw, p, &mut self.fm);
+            self.xw[j] = x[j];
+            for i in 0..n {
+                jac[i * n + j] = (self.fp[i] - self.fm[i]) / (hp + hm);
+            }
+        }
+        2 * n
+    }
+}
+
+/// Base solution, variational equations and trace integral as one first-order system.
+/// State layout: `[x (n, omitted if linear), X (n×n row-major), ∫tr J]`.
+struct Variational<'a, D: ?Sized, J> {
+    sys: &'a D,
+    p: &'a [f64],
+    n: usize,
+    linear: bool,
+    x_base: Vec<f64>,
+    jac: Vec<f64>,
+    src: J,
+    nfev: usize,
+    names: Option<Vec<String>>,
+}
+
+impl<D: Dynamics + ?Sized, J: JacSource<D>> OdeRhs for Variational<'_, D, J> {
+    fn n(&self) -> usize {
+        let n = self.n;
+        n * n + 1 + if self.linear { 0 } else { n }
+    }
+
+    #[inline]
+    fn eval(&mut self, t: f64, z: &[f64], dz: &mut [f64]) {
+        let n = self.n;
+        self.nfev += 1;
+        let off = if self.linear { 0 } else { n };
+        if self.linear {
+            self.nfev += self.src.eval(self.sys, t, &self.x_base, self.p, &mut self.jac);
+        } else {
+            let (x, _) = z.split_at(n);
+            self.sys.rhs_into(t, x, self.p, &mut dz[..n]);
+            self.nfev += self.src.eval(self.sys, t, x, self.p, &mut self.jac);
+        }
+        let xm = &z[off..off + n * n];
+        let dxm = &mut dz[off..off + n * n];
+        let mut tr = 0.0;
+        for i in 0..n {
+            tr += self.jac[i * n + i];
+            for k in 0..n {
+                let mut acc = 0.0;
+                for j in 0..n {
+                    acc += self.jac[i * n + j] * xm[j * n + k];
+                }
+                dxm[i * n + k] = acc;
+            }
+        }
+        dz[off + n * n] = tr;
+    }
+
+    fn nfev(&self) -> usize {
+        self.nfev
+    }
+    fn njev(&self) -> usize {
+        0
+    }
+    fn count_jacobian(&mut self) {}
+
+    fn state_name(&self, i: usize) -> String {
+        let n = self.n;
+        let names = self.names.clone().unwrap_or_else(|| self.sys.state_names());
+        let name = |k: usize| names.get(k).cloned().unwrap_or_else(|| format!("x{k}"));
+        let off = if self.linear { 0 } else { n };
+        if i < off {
+            name(i)
+        } else if i < off + n * n {
+            let r = (i - off) / n;
+            let c = (i - off) % n;
+            format!("d{}(T)/d{}(0)", name(r), name(c))
+        } else {
+            "integral of tr J".to_string()
+        }
+    }
+}
+
+/// DOP853 with a fixed step count (no error control).
+struct FixedDop853(Dop853Stepper);
+
+impl Stepper for FixedDop853 {
+    const ERROR_ORDER: f64 = 7.0;
+    const FIXED: bool = true;
+    #[inline]
+    fn attempt<R: OdeRhs>(
+        &mut self,
+        rhs: &mut R,
+        t: f64,
+        x: &[f64],
+        f: &[f64],
+        h: f64,
+        opts: &OdeOptions,
+        x_new: &mut [f64],
+        f_new: &mut [f64],
+        stats: &mut OdeStats,
+    ) -> Result<Attempt, OdeError> {
+        self.0.step_only(rhs, t, x, f, h, x_new, f_new);
+        let _ = (opts, stats);
+        Ok(Attempt::Error(0.0))
+    }
+    fn prepare_dense<R: OdeRhs>(&mut self, rhs: &mut R, t: f64, x: &[f64], f: &[f64], h: f64, x_new: &[f64], f_new: &[f64]) {
+        self.0.prepare_dense(rhs, t, x, f, h, x_new, f_new)
+    }
+    fn dense(&self, theta: f64, x: &[f64], out: &mut [f64]) {
+        self.0.dense(theta, x, out)
+    }
+}
+
+/// Floquet analysis with the Jacobian by central finite differences.
+///
+/// `base_state` is the state at `t = 0` (a start guess when shooting), `params` the parameter
+/// vector. See [`FloquetOptions`] for the settings.
+pub fn floquet<D: Dynamics + ?Sized>(
+    sys: &D,
+    base_state: &[f64],
+    params: &[f64],
+    opts: &FloquetOptions,
+) -> Result<FloquetResult, FloquetError> {
+    let n = sys.nstates();
+    let src = CentralFd {
+        xw: vec![0.0; n],
+        fp: vec![0.0; n],
+        fm: vec![0.0; n],
+    };
+    floquet_impl(sys, base_state, params, opts, src)
+}
+
+/// Floquet analysis with the system's exact [`Jacobian`].
+pub fn floquet_with_jacobian<D: Jacobian + ?Sized>(
+    sys: &D,
+    base_state: &[f64],
+    params: &[f64],
+    opts: &FloquetOptions,
+) -> Result<FloquetResult, FloquetError> {
+    floquet_impl(sys, base_state, params, opts, ExactJac)
+}
+
+/// Check `f(t + T, x) = f(t, x)` at four sample times and two states.
+pub fn check_period<D: Dynamics + ?Sized>(sys: &D, base_state: &[f64], params: &[f64], period: f64) -> Result<(), FloquetError> {
+    let n = sys.nstates();
+    let mut f0 = vec![0.0; n];
+    let mut f1 = vec![0.0; n];
+    let mut x = base_state.to_vec();
+    for pass in 0..2 {
+        if pass == 1 {
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi += 0.1 * (1.0 + xi.abs()) * if i % 2 == 0 { 1.0 } else { -0.7 };
+            }
+        }
+        for k in 0..4 {
+            let t = 0.123 + k as f64 * period / 4.0 * 1.01;
+            sys.rhs_into(t, &x, params, &mut f0);
+            sys.rhs_into(t + period, &x, params, &mut f1);
+            for i in 0..n {
+                let d = (f1[i] - f0[i]).abs();
+                if !(d <= 1e-8 * (1.0 + f0[i].abs())) {
+                    return Err(FloquetError::NotAPeriod {
+                        period,
+                        t,
+                        state: sys.state_names().get(i).cloned().unwrap_or_else(|| format!("x{i}")),
+                        difference: d,
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn floquet_impl<D: Dynamics + ?Sized, J: JacSource<D>>(
+    sys: &D,
+    base_state: &[f64],
+    params: &[f64],
+    opts: &FloquetOptions,
+    src: J,
+) -> Result<FloquetResult, FloquetError> {
+    let n = sys.nstates();
+    let period = opts.period;
+    if !(period > 0.0 && period.is_finite()) {
+        return Err(FloquetError::InvalidPeriod { period });
+    }
+    if base_state.len() != n || params.len() != sys.nparams() {
+        return Err(FloquetError::InvalidInput {
+            what: format!(
+                "base state has {} entries (system: {n} states), {} parameters given (system: {})",
+                base_state.len(),
+                params.len(),
+                sys.nparams()
+            ),
+        });
+    }
+    if let Some(i) = base_state.iter().position(|v| !v.is_finite()) {
+        return Err(FloquetError::InvalidInput {
+            what: format!("base state entry {i} is not finite ({})", base_state[i]),
+        });
+    }
+    if opts.check_period {
+        check_period(sys, base_state, params, period)?;
+    }
+    let linear = opts.linear_in_states && opts.shooting.is_none();
+    let mut var = Variational {
+        sys,
+        p: params,
+        n,
+        linear,
+        x_base: base_state.to_vec(),
+        jac: vec![0.0; n * n],
+        src,
+        nfev: 0,
+        names: None,
+    };
+    let nz = var.n();
+    let mut z0 = vec![0.0; nz];
+    let mut stats = OdeStats::default();
+    let mut x0 = base_state.to_vec();
+    let mut iterations = 0usize;
+    let off = if linear { 0 } else { n };
+    let z_end = loop {
+        z0.iter_mut().for_each(|v| *v = 0.0);
+        if !linear {
+            z0[..n].copy_from_slice(&x0);
+        }
+        for i in 0..n {
+            z0[off + i * n + i] = 1.0;
+        }
+        let sol = match opts.method {
+            FloquetMethod::Adaptive(o) => {
+                let mut st = Dop853Stepper::new(nz);
+                integrate(&mut st, &mut var, (0.0, period), &z0, Output::Final, &[], &o, 0)?
+            }
+            FloquetMethod::FixedStep(steps) => {
+                if steps == 0 {
+                    return Err(FloquetError::InvalidInput {
+                        what: "FixedStep needs at least one step".into(),
+                    });
+                }
+                let o = OdeOptions {
+                    max_steps: usize::MAX,
+                    blowup_bound: f64::INFINITY,
+                    ..OdeOptions::default()
+                };
+                let mut st = FixedDop853(Dop853Stepper::new(nz));
+                integrate(&mut st, &mut var, (0.0, period), &z0, Output::Final, &[], &o, steps)?
+            }
+        };
+        stats.steps += sol.stats.steps;
+        stats.rejected += sol.stats.rejected;
+        stats.rhs_evals = var.nfev;
+        let z = sol.x_final;
+        let Some(sh) = opts.shooting else { break z };
+        // Newton on r(x0) = x(T) - x0, with dr/dx0 = M - I.
+        let res: Vec<f64> = (0..n).map(|i| z[i] - x0[i]).collect();
+        let rnorm = res.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let xnorm = x0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if rnorm <= sh.tol * (1.0 + xnorm) {
+            break z;
+        }
+        if iterations >= sh.max_iterations {
+            return Err(FloquetError::ShootingNotConverged {
+                iterations,
+                residual: rnorm,
+            });
+        }
+        iterations += 1;
+        let mut a: Vec<f64> = z[off..off + n * n].to_vec();
+        for i in 0..n {
+            a[i * n + i] -= 1.0;
+        }
+        let mut piv = vec![0usize; n];
+        if !lu_factor(&mut a, n, &mut piv) {
+            return Err(FloquetError::ShootingSingular);
+        }
+        let mut dx: Vec<f64> = res.iter().map(|v| -v).collect();
+        lu_solve(&a, n, &piv, &mut dx);
+        for i in 0..n {
+            x0[i] += dx[i];
+        }
+    };
+    let monodromy = z_end[off..off + n * n].to_vec();
+    let trace_integral = z_end[off + n * n];
+    let orbit_end = if linear { x0.clone() } else { z_end[..n].to_vec() };
+    let mut multipliers = eigenvalues(&monodromy, n)?;
+    multipliers.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+    let exponents = multipliers
+        .iter()
+        .map(|m| c64::new(m.norm().ln() / period, m.im.atan2(m.re) / period))
+        .collect();
+    let max_abs = multipliers.first().map_or(0.0, |m| m.norm());
+    let stability = if max_abs < 1.0 - opts.stability_tol {
+        Stability::Stable
+    } else if max_abs > 1.0 + opts.stability_tol {
+        Stability::Unstable
+    } else {
+        Stability::Marginal
+    };
+    Ok(FloquetResult {
+        period,
+        nstates: n,
+        orbit_start: x0,
+        orbit_end,
+        det_monodromy: determinant(&monodromy, n),
+        monodromy,
+        multipliers,
+        exponents,
+        max_abs_multiplier: max_abs,
+        stability,
+        trace_integral,
+        liouville_det: trace_integral.exp(),
+        shooting_iterations: iterations,
+        stats,
+    })
+}
+
+/// Determinant of a row-major `n × n` matrix by LU.
+fn determinant(m: &[f64], n: usize) -> f64 {
+    match n {
+        0 => 1.0,
+        1 => m[0],
+        2 => m[0] * m[3] - m[1] * m[2],
+        _ => {
+            let mut a = m.to_vec();
+            let mut piv = vec![0usize; n];
+            if !lu_factor(&mut a, n, &mut piv) {
+                return 0.0;
+            }
+            let mut d = 1.0;
+            for k in 0..n {
+                d *= a[k * n + k];
+                if piv[k] != k {
+                    d = -d;
+                }
+            }
+            d
+        }
+    }
+}
+
+/// Eigenvalues of a real row-major `n × n` matrix: closed form for `n <= 2`, faer otherwise.
+pub(crate) fn eigenvalues(m: &[f64], n: usize) -> Result<Vec<c64>, FloquetError> {
+    if let Some(i) = m.iter().position(|v| !v.is_finite()) {
+        return Err(FloquetError::Eigen {
+            what: format!("monodromy entry ({}, {}) is not finite", i / n.max(1), i % n.max(1)),
+        });
+    }
+    match n {
+        0 => Ok(Vec::new()),
+        1 => Ok(vec![c64::new(m[0], 0.0)]),
+        2 => {
+            let half_tr = 0.5 * (m[0] + m[3]);
+            let det = m[0] * m[3] - m[1] * m[2];
+            // Discriminant as ((a - d)/2)^2 + b c to avoid cancellation.
+            let disc = 0.25 * (m[0] - m[3]) * (m[0] - m[3]) + m[1] * m[2];
+            if disc >= 0.0 {
+                let s = disc.sqrt();
+                let l1 = if half_tr >= 0.0 { half_tr + s } else { half_tr - s };
+                let l2 = if l1 != 0.0 { det / l1 } else { half_tr - s };
+                Ok(vec![c64::new(l1, 0.0), c64::new(l2, 0.0)])
+            } else {
+                let s = (-disc).sqrt();
+                Ok(vec![c64::new(half_tr, s), c64::new(half_tr, -s)])
+            }
+        }
+        _ => {
+            let a = faer::Mat::<f64>::from_fn(n, n, |i, j| m[i * n + j]);
+            a.eigenvalues().map_err(|e| FloquetError::Eigen {
+                what: format!("{e:?}"),
+            })
+        }
+    }
+}
