@@ -5,5 +5,8 @@
 //! through the same trait as a derived one.
 
 pub mod dynamics;
+pub mod floquet;
+pub mod ode;
+pub mod test_systems;
 
 pub use dynamics::{Dynamics, Jacobian, Periodic};
