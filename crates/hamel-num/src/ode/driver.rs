@@ -325,6 +325,7 @@ pub(crate) fn integrate<S: Stepper, R: OdeRhs>(
     };
     let mut attempts = 0usize;
     let mut nonfinite_rejects = 0usize;
+    let mut last_nonfinite: Option<OdeError> = None;
     let mut rejected_now = false;
     let mut fixed_done = 0usize;
     let mut hits: Vec<(f64, usize, bool)> = Vec::new();
@@ -350,6 +351,10 @@ pub(crate) fn integrate<S: Stepper, R: OdeRhs>(
             }
             let min_step = 10.0 * (libm_next(t) - t).abs();
             if h.abs() < min_step {
+                // A non-finite value seen while shrinking is the real cause: report it.
+                if let Some(e) = last_nonfinite.take() {
+                    return Err(e);
+                }
                 return Err(OdeError::StepSizeUnderflow {
                     t,
                     h: h.abs(),
@@ -373,27 +378,29 @@ pub(crate) fn integrate<S: Stepper, R: OdeRhs>(
         let bad_f = f_new.iter().position(|v| !v.is_finite());
         if bad_x.is_some() || bad_f.is_some() || !err.is_finite() {
             nonfinite_rejects += 1;
-            if S::FIXED || nonfinite_rejects > 12 {
-                return Err(if let Some(i) = bad_x {
-                    OdeError::NonFiniteState {
-                        t: t + h,
-                        state: rhs.state_name(i),
-                        value: x_new[i],
-                    }
-                } else if let Some(i) = bad_f {
-                    OdeError::NonFiniteDerivative {
-                        t: t + h,
-                        state: rhs.state_name(i),
-                        value: f_new[i],
-                    }
-                } else {
-                    OdeError::StepSizeUnderflow {
-                        t,
-                        h: h.abs(),
-                        state: rhs.state_name(st.worst_state()),
-                    }
-                });
+            let e = if let Some(i) = bad_x {
+                OdeError::NonFiniteState {
+                    t: t + h,
+                    state: rhs.state_name(i),
+                    value: x_new[i],
+                }
+            } else if let Some(i) = bad_f {
+                OdeError::NonFiniteDerivative {
+                    t: t + h,
+                    state: rhs.state_name(i),
+                    value: f_new[i],
+                }
+            } else {
+                OdeError::StepSizeUnderflow {
+                    t,
+                    h: h.abs(),
+                    state: rhs.state_name(st.worst_state()),
+                }
+            };
+            if S::FIXED || nonfinite_rejects > 40 {
+                return Err(e);
             }
+            last_nonfinite = Some(e);
             stats.rejected += 1;
             h *= 0.25;
             rejected_now = true;
@@ -407,6 +414,7 @@ pub(crate) fn integrate<S: Stepper, R: OdeRhs>(
         }
         // Accepted.
         nonfinite_rejects = 0;
+        last_nonfinite = None;
         stats.steps += 1;
         st.accepted(h);
         let t_new = if reaches_end { t_end } else { t + h };
