@@ -1,0 +1,651 @@
+//! Dense linear algebra for the analyses: our one door to faer 0.24, plus two small
+//! allocation-free kernels for the hot paths of sweeps.
+//!
+//! * [`Lu`] — LU factorisation with partial (row) pivoting of a small dense matrix, row-major,
+//!   reporting the column of a zero pivot (so Newton can name the offending state).
+//! * [`eigen`] / [`eigenvalues`] — general real non-symmetric eigenvalues and right
+//!   eigenvectors through faer's `evd_real` with an explicit [`Par`] (use `Par::Seq` inside
+//!   rayon loops so faer does not spawn nested parallel work).
+//! * [`generalized_eigenvalues`] — `A v = λ B v` through faer's generalised eigen solver.
+//! * [`HessenbergQr`] — eigenvalues only, by balancing, reduction to Hessenberg form by
+//!   stabilised elementary similarity transforms and the Francis double-shift QR iteration
+//!   (EISPACK `balanc`/`elmhes`/`hqr`), in a reusable workspace: no allocation per call. Used by
+//!   sweeps of small state matrices, checked against faer in `tests/linalg.rs`.
+//!
+//! All matrices at this interface are `&[f64]` in **row-major** order (`a[i*n + j] = A_ij`),
+//! the same convention as [`crate::Jacobian`].
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::{c64, Par};
+use serde::{Deserialize, Serialize};
+
+/// A complex number in results (serde-serialisable; `faer::c64` is not).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct Complex {
+    pub re: f64,
+    pub im: f64,
+}
+
+impl Complex {
+    pub fn new(re: f64, im: f64) -> Self {
+        Self { re, im }
+    }
+    /// Modulus `|z|`.
+    pub fn abs(self) -> f64 {
+        self.re.hypot(self.im)
+    }
+}
+
+impl From<c64> for Complex {
+    fn from(z: c64) -> Self {
+        Self { re: z.re, im: z.im }
+    }
+}
+
+impl From<Complex> for c64 {
+    fn from(z: Complex) -> Self {
+        c64::new(z.re, z.im)
+    }
+}
+
+/// Failures of the dense kernels. Indices are 0-based.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinalgError {
+    /// A pivot of the LU factorisation is zero to working precision: column `column` is
+    /// (numerically) a combination of the columns before it.
+    #[error("matrix is singular to working precision: pivot {pivot:e} in column {column} (matrix scale {scale:e})")]
+    Singular { column: usize, pivot: f64, scale: f64 },
+    /// An entry is NaN or infinite.
+    #[error("matrix entry ({row}, {col}) is not finite ({value})")]
+    NonFinite { row: usize, col: usize, value: f64 },
+    /// The QR iteration did not converge.
+    #[error("eigenvalue iteration did not converge for a {n}x{n} matrix")]
+    EigenNoConvergence { n: usize },
+}
+
+fn check_finite(a: &[f64], n: usize) -> Result<(), LinalgError> {
+    for (k, &v) in a.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(LinalgError::NonFinite {
+                row: k / n,
+                col: k % n,
+                value: v,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// LU factorisation `P A = L U` with partial pivoting, stored in place (row-major).
+#[derive(Clone, Debug)]
+pub struct Lu {
+    n: usize,
+    lu: Vec<f64>,
+    perm: Vec<usize>,
+}
+
+impl Lu {
+    /// Workspace for `n × n` factorisations; reuse it with [`Lu::factor`] to avoid allocation.
+    pub fn with_size(n: usize) -> Self {
+        Self {
+            n,
+            lu: vec![0.0; n * n],
+            perm: (0..n).collect(),
+        }
+    }
+
+    /// Factor the row-major `n × n` matrix `a`. A pivot with
+    /// `|u_kk| <= n · ε · max|a_ij|` is reported as [`LinalgError::Singular`].
+    #[track_caller]
+    pub fn factor(&mut self, a: &[f64]) -> Result<(), LinalgError> {
+        let n = self.n;
+        assert_eq!(a.len(), n * n, "Lu::factor: matrix length");
+        check_finite(a, n)?;
+        self.lu.copy_from_slice(a);
+        for (i, p) in self.perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let tol = (n as f64) * f64::EPSILON * scale;
+        let lu = &mut self.lu;
+        for k in 0..n {
+            let (mut piv, mut big) = (k, lu[k * n + k].abs());
+            for i in k + 1..n {
+                let v = lu[i * n + k].abs();
+                if v > big {
+                    big = v;
+                    piv = i;
+                }
+            }
+            if big <= tol || big == 0.0 {
+                return Err(LinalgError::Singular {
+                    column: k,
+                    pivot: big,
+                    scale,
+                });
+            }
+            if piv != k {
+                for j in 0..n {
+                    lu.swap(k * n + j, piv * n + j);
+                }
+                self.perm.swap(k, piv);
+            }
+            let d = lu[k * n + k];
+            for i in k + 1..n {
+                let l = lu[i * n + k] / d;
+                lu[i * n + k] = l;
+                if l != 0.0 {
+                    for j in k + 1..n {
+                        lu[i * n + j] -= l * lu[k * n + j];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solve `A x = b` in place (`b` becomes `x`) with the last successful factorisation.
+    #[track_caller]
+    pub fn solve_in_place(&self, b: &mut [f64]) {
+        let n = self.n;
+        assert_eq!(b.len(), n, "Lu::solve_in_place: rhs length");
+        // apply the row permutation: y = P b
+        let mut tmp = [0.0f64; 32];
+        if n <= 32 {
+            for i in 0..n {
+                tmp[i] = b[self.perm[i]];
+            }
+            b.copy_from_slice(&tmp[..n]);
+        } else {
+            let y: Vec<f64> = (0..n).map(|i| b[self.perm[i]]).collect();
+            b.copy_from_slice(&y);
+        }
+        let lu = &self.lu;
+        for i in 0..n {
+            let mut s = b[i];
+            for j in 0..i {
+                s -= lu[i * n + j] * b[j];
+            }
+            b[i] = s;
+        }
+        for i in (0..n).rev() {
+            let mut s = b[i];
+            for j in i + 1..n {
+                s -= lu[i * n + j] * b[j];
+            }
+            b[i] = s / lu[i * n + i];
+        }
+    }
+}
+
+/// Solve the dense system `A x = b` (row-major `A`, `n = b.len()`).
+pub fn solve(a: &[f64], b: &[f64]) -> Result<Vec<f64>, LinalgError> {
+    let mut lu = Lu::with_size(b.len());
+    lu.factor(a)?;
+    let mut x = b.to_vec();
+    lu.solve_in_place(&mut x);
+    Ok(x)
+}
+
+/// Eigen-decomposition of a real square matrix.
+#[derive(Clone, Debug)]
+pub struct Eigen {
+    /// Eigenvalues λ_j; complex ones come in conjugate pairs, the one with `im > 0` first.
+    pub values: Vec<c64>,
+    /// Right eigenvectors, column `j` belongs to `values[j]`: `vectors[j][i]` is component `i`.
+    /// Unit 2-norm, as returned by faer.
+    pub vectors: Vec<Vec<c64>>,
+}
+
+fn evd_real_impl(
+    a: &[f64],
+    n: usize,
+    par: Par,
+    vectors: bool,
+) -> Result<(Vec<c64>, Option<Vec<Vec<c64>>>), LinalgError> {
+    use faer::linalg::evd::{evd_real, evd_scratch, ComputeEigenvectors};
+    assert_eq!(a.len(), n * n, "eigen: matrix length");
+    check_finite(a, n)?;
+    if n == 0 {
+        return Ok((vec![], vectors.then(Vec::new)));
+    }
+    let amat = faer::MatRef::from_row_major_slice(a, n, n);
+    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
+    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
+    let mut u = faer::Mat::<f64>::zeros(if vectors { n } else { 0 }, if vectors { n } else { 0 });
+    let want = if vectors {
+        ComputeEigenvectors::Yes
+    } else {
+        ComputeEigenvectors::No
+    };
+    let mut mem = MemBuffer::new(evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        want,
+        par,
+        Default::default(),
+    ));
+    evd_real(
+        amat,
+        s_re.as_mut(),
+        s_im.as_mut(),
+        None,
+        if vectors { Some(u.as_mut()) } else { None },
+        par,
+        MemStack::new(&mut mem),
+        Default::default(),
+    )
+    .map_err(|_| LinalgError::EigenNoConvergence { n })?;
+    let re = s_re.column_vector();
+    let im = s_im.column_vector();
+    let values: Vec<c64> = (0..n).map(|j| c64::new(re[j], im[j])).collect();
+    if !vectors {
+        return Ok((values, None));
+    }
+    // real Schur-pair storage → complex vectors (LAPACK convention, as faer's real_to_cplx)
+    let mut vecs = vec![vec![c64::new(0.0, 0.0); n]; n];
+    let mut j = 0;
+    while j < n {
+        if im[j] == 0.0 || j + 1 == n {
+            for i in 0..n {
+                vecs[j][i] = c64::new(u[(i, j)], 0.0);
+            }
+            j += 1;
+        } else {
+            for i in 0..n {
+                vecs[j][i] = c64::new(u[(i, j)], u[(i, j + 1)]);
+                vecs[j + 1][i] = c64::new(u[(i, j)], -u[(i, j + 1)]);
+            }
+            j += 2;
+        }
+    }
+    Ok((values, Some(vecs)))
+}
+
+/// Eigenvalues and right eigenvectors of the row-major `n × n` real matrix `a` (faer `evd_real`).
+pub fn eigen(a: &[f64], n: usize, par: Par) -> Result<Eigen, LinalgError> {
+    let (values, vectors) = evd_real_impl(a, n, par, true)?;
+    Ok(Eigen {
+        values,
+        vectors: vectors.unwrap_or_default(),
+    })
+}
+
+/// Eigenvalues only of the row-major `n × n` real matrix `a` (faer `evd_real`, allocating).
+pub fn eigenvalues(a: &[f64], n: usize, par: Par) -> Result<Vec<c64>, LinalgError> {
+    Ok(evd_real_impl(a, n, par, false)?.0)
+}
+
+/// Generalised eigenvalues of `A v = λ B v` (row-major, `n × n`, faer QZ). An infinite
+/// eigenvalue (singular `B`) is returned with non-finite parts.
+pub fn generalized_eigenvalues(a: &[f64], b: &[f64], n: usize) -> Result<Vec<c64>, LinalgError> {
+    assert_eq!(a.len(), n * n, "generalized_eigenvalues: A length");
+    assert_eq!(b.len(), n * n, "generalized_eigenvalues: B length");
+    check_finite(a, n)?;
+    check_finite(b, n)?;
+    let am = faer::Mat::<f64>::from_fn(n, n, |i, j| a[i * n + j]);
+    let bm = faer::Mat::<f64>::from_fn(n, n, |i, j| b[i * n + j]);
+    let g = am
+        .generalized_eigen(&bm)
+        .map_err(|_| LinalgError::EigenNoConvergence { n })?;
+    let alpha = g.S_a().column_vector();
+    let beta = g.S_b().column_vector();
+    Ok((0..n).map(|j| alpha[j] / beta[j]).collect())
+}
+
+/// Allocation-free eigenvalues of small dense real matrices: balance, reduce to upper
+/// Hessenberg form, Francis double-shift QR (EISPACK `balanc`, `elmhes`, `hqr`).
+///
+/// Create once per thread with [`HessenbergQr::new`]`(n)` and call
+/// [`HessenbergQr::eigenvalues`] for each matrix; the eigenvalues are written to `re`, `im`
+/// in no particular order. Accuracy is that of LAPACK's `dhseqr` on balanced matrices
+/// (backward stable); `tests/linalg.rs` checks it against faer on random matrices.
+#[derive(Clone, Debug)]
+pub struct HessenbergQr {
+    n: usize,
+    h: Vec<f64>,
+    /// Maximum QR sweeps per eigenvalue before giving up (default 60; exceptional shifts at 10, 20, …).
+    pub max_iterations: usize,
+}
+
+impl HessenbergQr {
+    pub fn new(n: usize) -> Self {
+        Self {
+            n,
+            h: vec![0.0; n * n],
+            max_iterations: 60,
+        }
+    }
+
+    /// Matrix size this workspace is for.
+    pub fn size(&self) -> usize {
+        self.n
+    }
+
+    /// Eigenvalues of the row-major `n × n` matrix `a` into `re[..n]`, `im[..n]`.
+    #[track_caller]
+    pub fn eigenvalues(
+        &mut self,
+        a: &[f64],
+        re: &mut [f64],
+        im: &mut [f64],
+    ) -> Result<(), LinalgError> {
+        let n = self.n;
+        assert_eq!(a.len(), n * n, "HessenbergQr: matrix length");
+        assert!(re.len() >= n && im.len() >= n, "HessenbergQr: output length");
+        check_finite(a, n)?;
+        self.h.copy_from_slice(a);
+        balance(&mut self.h, n);
+        elmhes(&mut self.h, n);
+        hqr(&mut self.h, n, re, im, self.max_iterations)
+    }
+}
+
+/// Similarity scaling by powers of 2 so rows and columns have comparable norms (EISPACK balanc).
+fn balance(a: &mut [f64], n: usize) {
+    const RADIX: f64 = 2.0;
+    let sqrdx = RADIX * RADIX;
+    let mut done = false;
+    let mut sweeps = 0;
+    while !done && sweeps < 100 {
+        done = true;
+        sweeps += 1;
+        for i in 0..n {
+            let (mut r, mut c) = (0.0f64, 0.0f64);
+            for j in 0..n {
+                if j != i {
+                    c += a[j * n + i].abs();
+                    r += a[i * n + j].abs();
+                }
+            }
+            if c != 0.0 && r != 0.0 {
+                let mut g = r / RADIX;
+                let mut f = 1.0;
+                let s = c + r;
+                while c < g {
+                    f *= RADIX;
+                    c *= sqrdx;
+                }
+                g = r * RADIX;
+                while c > g {
+                    f /= RADIX;
+                    c /= sqrdx;
+                }
+                if (c + r) / f < 0.95 * s {
+                    done = false;
+                    let g = 1.0 / f;
+                    for j in 0..n {
+                        a[i * n + j] *= g;
+                    }
+                    for j in 0..n {
+                        a[j * n + i] *= f;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Reduction to upper Hessenberg form by stabilised elementary similarity transforms
+/// (EISPACK elmhes); entries below the subdiagonal are zeroed on exit.
+fn elmhes(a: &mut [f64], n: usize) {
+    // 1-based indexing as in the reference algorithm
+    macro_rules! a {
+        ($i:expr, $j:expr) => {
+            a[($i - 1) * n + ($j - 1)]
+        };
+    }
+    for m in 2..n {
+        let mut x = 0.0f64;
+        let mut i = m;
+        for j in m..=n {
+            if a!(j, m - 1).abs() > x.abs() {
+                x = a!(j, m - 1);
+                i = j;
+            }
+        }
+        if i != m {
+            for j in (m - 1)..=n {
+                a.swap((i - 1) * n + (j - 1), (m - 1) * n + (j - 1));
+            }
+            for j in 1..=n {
+                a.swap((j - 1) * n + (i - 1), (j - 1) * n + (m - 1));
+            }
+        }
+        if x != 0.0 {
+            for i in (m + 1)..=n {
+                let mut y = a!(i, m - 1);
+                if y != 0.0 {
+                    y /= x;
+                    a!(i, m - 1) = y;
+                    for j in m..=n {
+                        a!(i, j) -= y * a!(m, j);
+                    }
+                    for j in 1..=n {
+                        a!(j, m) += y * a!(j, i);
+                    }
+                }
+            }
+        }
+    }
+    for i in 2..n {
+        for j in 0..i - 1 {
+            a[i * n + j] = 0.0;
+        }
+    }
+}
+
+fn sign(a: f64, b: f64) -> f64 {
+    if b >= 0.0 {
+        a.abs()
+    } else {
+        -a.abs()
+    }
+}
+
+/// Eigenvalues of an upper Hessenberg matrix by the Francis double-shift QR iteration
+/// (EISPACK hqr). Destroys `a`.
+fn hqr(
+    a: &mut [f64],
+    n: usize,
+    wr: &mut [f64],
+    wi: &mut [f64],
+    max_its: usize,
+) -> Result<(), LinalgError> {
+    macro_rules! a {
+        ($i:expr, $j:expr) => {
+            a[($i - 1) * n + ($j - 1)]
+        };
+    }
+    let mut anorm = 0.0f64;
+    for i in 1..=n {
+        for j in i.saturating_sub(1).max(1)..=n {
+            anorm += a!(i, j).abs();
+        }
+    }
+    let mut nn = n;
+    let mut t = 0.0f64;
+    let (mut p, mut q, mut r): (f64, f64, f64);
+    while nn >= 1 {
+        let mut its = 0usize;
+        loop {
+            let mut l = nn;
+            while l >= 2 {
+                let mut s = a!(l - 1, l - 1).abs() + a!(l, l).abs();
+                if s == 0.0 {
+                    s = anorm;
+                }
+                if a!(l, l - 1).abs() + s == s {
+                    a!(l, l - 1) = 0.0;
+                    break;
+                }
+                l -= 1;
+            }
+            let mut x = a!(nn, nn);
+            if l == nn {
+                wr[nn - 1] = x + t;
+                wi[nn - 1] = 0.0;
+                nn -= 1;
+            } else {
+                let mut y = a!(nn - 1, nn - 1);
+                let mut w = a!(nn, nn - 1) * a!(nn - 1, nn);
+                if l == nn - 1 {
+                    p = 0.5 * (y - x);
+                    q = p * p + w;
+                    let mut z = q.abs().sqrt();
+                    x += t;
+                    if q >= 0.0 {
+                        z = p + sign(z, p);
+                        wr[nn - 2] = x + z;
+                        wr[nn - 1] = x + z;
+                        if z != 0.0 {
+                            wr[nn - 1] = x - w / z;
+                        }
+                        wi[nn - 2] = 0.0;
+                        wi[nn - 1] = 0.0;
+                    } else {
+                        wr[nn - 2] = x + p;
+                        wr[nn - 1] = x + p;
+                        wi[nn - 2] = z;
+                        wi[nn - 1] = -z;
+                    }
+                    nn -= 2;
+                } else {
+                    if its >= max_its {
+                        return Err(LinalgError::EigenNoConvergence { n });
+                    }
+                    if its > 0 && its % 10 == 0 {
+                        // exceptional shift
+                        t += x;
+                        for i in 1..=nn {
+                            a!(i, i) -= x;
+                        }
+                        let s = a!(nn, nn - 1).abs() + a!(nn - 1, nn - 2).abs();
+                        x = 0.75 * s;
+                        y = x;
+                        w = -0.4375 * s * s;
+                    }
+                    its += 1;
+                    let mut m = nn - 2;
+                    let mut z;
+                    loop {
+                        z = a!(m, m);
+                        r = x - z;
+                        let s = y - z;
+                        p = (r * s - w) / a!(m + 1, m) + a!(m, m + 1);
+                        q = a!(m + 1, m + 1) - z - r - s;
+                        r = a!(m + 2, m + 1);
+                        let s = p.abs() + q.abs() + r.abs();
+                        p /= s;
+                        q /= s;
+                        r /= s;
+                        if m == l {
+                            break;
+                        }
+                        let u = a!(m, m - 1).abs() * (q.abs() + r.abs());
+                        let v = p.abs() * (a!(m - 1, m - 1).abs() + z.abs() + a!(m + 1, m + 1).abs());
+                        if u + v == v {
+                            break;
+                        }
+                        m -= 1;
+                    }
+                    for i in (m + 2)..=nn {
+                        a!(i, i - 2) = 0.0;
+                        if i != m + 2 {
+                            a!(i, i - 3) = 0.0;
+                        }
+                    }
+                    let mut k = m;
+                    while k < nn {
+                        if k != m {
+                            p = a!(k, k - 1);
+                            q = a!(k + 1, k - 1);
+                            r = 0.0;
+                            if k != nn - 1 {
+                                r = a!(k + 2, k - 1);
+                            }
+                            x = p.abs() + q.abs() + r.abs();
+                            if x != 0.0 {
+                                p /= x;
+                                q /= x;
+                                r /= x;
+                            }
+                        }
+                        let s = sign((p * p + q * q + r * r).sqrt(), p);
+                        if s != 0.0 {
+                            if k == m {
+                                if l != m {
+                                    a!(k, k - 1) = -a!(k, k - 1);
+                                }
+                            } else {
+                                a!(k, k - 1) = -s * x;
+                            }
+                            p += s;
+                            x = p / s;
+                            y = q / s;
+                            z = r / s;
+                            q /= p;
+                            r /= p;
+                            for j in k..=nn {
+                                p = a!(k, j) + q * a!(k + 1, j);
+                                if k != nn - 1 {
+                                    p += r * a!(k + 2, j);
+                                    a!(k + 2, j) -= p * z;
+                                }
+                                a!(k + 1, j) -= p * y;
+                                a!(k, j) -= p * x;
+                            }
+                            let mmin = if nn < k + 3 { nn } else { k + 3 };
+                            for i in l..=mmin {
+                                p = x * a!(i, k) + y * a!(i, k + 1);
+                                if k != nn - 1 {
+                                    p += z * a!(i, k + 2);
+                                    a!(i, k + 2) -= p * r;
+                                }
+                                a!(i, k + 1) -= p * q;
+                                a!(i, k) -= p;
+                            }
+                        }
+                        k += 1;
+                    }
+                }
+            }
+            if nn < 2 || l + 1 >= nn {
+                break;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A dense real matrix in row-major order (`data[i*ncols + j] = M_ij`), serde-serialisable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DenseMatrix {
+    pub nrows: usize,
+    pub ncols: usize,
+    pub data: Vec<f64>,
+}
+
+impl DenseMatrix {
+    pub fn zeros(nrows: usize, ncols: usize) -> Self {
+        Self {
+            nrows,
+            ncols,
+            data: vec![0.0; nrows * ncols],
+        }
+    }
+
+    /// Wrap row-major data.
+    #[track_caller]
+    pub fn from_row_major(nrows: usize, ncols: usize, data: Vec<f64>) -> Self {
+        assert_eq!(data.len(), nrows * ncols, "DenseMatrix: data length");
+        Self { nrows, ncols, data }
+    }
+
+    /// Entry `M_ij`.
+    #[track_caller]
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        assert!(i < self.nrows && j < self.ncols, "DenseMatrix: index");
+        self.data[i * self.ncols + j]
+    }
+}
