@@ -3,6 +3,8 @@
 //! - [`expr`]: the arena of hash-consed nodes ([`ExprId`], [`Context`]) and canonical constructors;
 //! - [`number`]: exact rationals and floats.
 
+pub mod codegen;
+pub mod compile;
 pub mod expr;
 pub mod number;
 
