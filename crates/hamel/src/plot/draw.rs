@@ -165,14 +165,31 @@ pub(crate) fn build_chart<'a, DB: DrawingBackend>(
         mesh.disable_mesh();
     }
     mesh.draw()?;
-    // Frame the plotting area.
-    let (px, py) = chart.plotting_area().get_pixel_range();
-    let frame = Rectangle::new(
-        [(px.start, py.start), (px.end - 1, py.end - 1)],
-        AXIS_GREY.stroke_width(1),
-    );
-    area.draw(&frame)?;
+    frame(&chart, area)?;
     Ok(chart)
+}
+
+/// The chart's plotting rectangle in pixels relative to `area`: (left, top), (right, bottom).
+pub(crate) fn plot_rect<DB: DrawingBackend>(
+    chart: &Chart<'_, DB>,
+    area: &DrawingArea<DB, Shift>,
+) -> ((i32, i32), (i32, i32)) {
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let (bx, by) = area.get_base_pixel();
+    (
+        (px.start - bx, py.start - by),
+        (px.end - 1 - bx, py.end - 1 - by),
+    )
+}
+
+/// Draw a thin frame around the chart's plotting rectangle.
+pub(crate) fn frame<DB: DrawingBackend>(
+    chart: &Chart<'_, DB>,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), DrawError> {
+    let (a, b) = plot_rect(chart, area);
+    area.draw(&Rectangle::new([a, b], AXIS_GREY.stroke_width(1)))?;
+    Ok(())
 }
 
 /// The finite runs of a sequence of points: lines are broken at non-finite samples.

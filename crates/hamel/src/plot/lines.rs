@@ -169,8 +169,8 @@ impl<'a> TimePanel<'a> {
 
 /// Plot time histories: one panel per [`TimePanel`], laid out `style.columns` per row (all
 /// in one row by default), to `path` (`.png` or `.svg`). Signals of the same name get the
-/// same colour in every panel; if all panels hold the same signals, one legend is drawn
-/// at the right.
+/// same colour in every panel; if all panels hold the same signals drawn the same way, one
+/// legend is drawn at the right.
 pub fn plot_time_history(
     path: impl AsRef<Path>,
     title: &str,
@@ -330,7 +330,10 @@ impl<'p, 'a> LinesFigure<'p, 'a> {
         };
         let rows = n.div_ceil(cols);
         let names = |p: &PreparedPanel<'_, '_>| {
-            p.legend.iter().map(|e| e.label.clone()).collect::<Vec<_>>()
+            p.legend
+                .iter()
+                .map(|e| (e.label.clone(), e.kind))
+                .collect::<Vec<_>>()
         };
         let shared_legend = n > 1
             && !prepared[0].legend.is_empty()
@@ -475,10 +478,20 @@ mod tests {
                         "plunge h",
                     ],
                 );
-                // One shared legend: each name appears once as legend text.
-                assert_eq!(svg.matches("\nplunge h\n").count(), 1, "shared legend");
+                // Line kinds differ between panels: one legend per panel.
+                assert_eq!(svg.matches("\nplunge h\n").count(), 2, "own legends");
             }
         }
+        // Same signals drawn the same way in every panel: one shared legend.
+        let y = Axis::new("pitch angle", "rad");
+        let same = [
+            TimePanel::new("nonlinear", &t, y.clone()).signal("θ", &pitch),
+            TimePanel::new("linear", &t, y).signal("θ", &pitch_lin),
+        ];
+        let p = dir.join("shared.svg");
+        plot_time_history(&p, "", &same, &PlotStyle::default()).unwrap();
+        let svg = check_svg(&p, &["nonlinear", "linear", "pitch angle [rad]"]);
+        assert_eq!(svg.matches("\nθ\n").count(), 1, "shared legend");
         no_leftover_temp_files(&dir);
         cleanup(&dir);
     }

@@ -248,15 +248,15 @@ impl<'c, 'a> MapFigure<'c, 'a> {
     }
 }
 
-/// Draw a vertical colour bar for values `neutral ± limit` in `area`.
+/// Draw a vertical colour bar for values in `range` in `area`, labelled `label`, with
+/// `ends.0` written below and `ends.1` above it, `(top, bottom)` px from the area's edges.
 pub(crate) fn draw_colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     range: (f64, f64),
     colour_at: &dyn Fn(f64) -> super::Rgb,
     label: &str,
     ends: (&str, &str),
-    top: u32,
-    bottom: u32,
+    (top, bottom): (u32, u32),
     style: &PlotStyle,
 ) -> Result<(), DrawError> {
     let fs = style.font_size;
@@ -283,11 +283,26 @@ pub(crate) fn draw_colour_bar<DB: DrawingBackend>(
         .disable_x_axis()
         .y_labels(7)
         .y_label_formatter(&fmt)
-        .label_style(tick)
+        .label_style(tick.clone())
+        .set_all_tick_mark_size((0.3 * fs) as u32)
         .axis_style(draw::AXIS_GREY.stroke_width(1))
-        .y_desc(label)
-        .axis_desc_style(draw::font(0.9 * fs))
         .draw()?;
+    // The label, reading upwards, right of the widest tick label.
+    let ((_, y0), (x1, y1)) = draw::plot_rect(&chart, area);
+    let tick_w = (0..=10)
+        .map(|i| {
+            let v = range.0 + (range.1 - range.0) * i as f64 / 10.0;
+            draw::text_width(&fmt(&v), 0.8 * fs)
+        })
+        .max()
+        .unwrap_or(0) as i32;
+    area.draw_text(
+        label,
+        &draw::font(0.9 * fs)
+            .transform(plotters::style::FontTransform::Rotate270)
+            .pos(Pos::new(HPos::Center, VPos::Top)),
+        (x1 + tick_w + (1.0 * fs) as i32, (y0 + y1) / 2),
+    )?;
     let n = 160;
     let step = (range.1 - range.0) / n as f64;
     chart.draw_series((0..n).map(|k| {
@@ -295,23 +310,19 @@ pub(crate) fn draw_colour_bar<DB: DrawingBackend>(
         let c = colour_at(v0 + 0.5 * step).rgb();
         Rectangle::new([(0.0, v0), (1.0, v0 + step)], c.filled())
     }))?;
-    let (px, py) = chart.plotting_area().get_pixel_range();
-    area.draw(&Rectangle::new(
-        [(px.start, py.start), (px.end - 1, py.end - 1)],
-        draw::AXIS_GREY.stroke_width(1),
-    ))?;
-    let cx = (px.start + px.end) / 2;
+    draw::frame(&chart, area)?;
+    let ((x0, y0), (_, y1)) = draw::plot_rect(&chart, area);
     let f = draw::font(0.85 * fs);
     // Ends: `ends.1` at the top (high values), `ends.0` at the bottom.
     area.draw_text(
         ends.1,
         &f.clone().pos(Pos::new(HPos::Left, VPos::Bottom)),
-        (px.start.min(cx), py.start - (0.4 * fs) as i32),
+        (x0, y0 - (0.4 * fs) as i32),
     )?;
     area.draw_text(
         ends.0,
         &f.pos(Pos::new(HPos::Left, VPos::Top)),
-        (px.start.min(cx), py.end + (0.4 * fs) as i32),
+        (x0, y1 + (0.4 * fs) as i32),
     )?;
     Ok(())
 }
@@ -370,14 +381,10 @@ impl Figure for MapFigure<'_, '_> {
             draw::draw_curve(&mut chart, &pts, overlay(i), curve.kind, &thick)?;
         }
         // Re-frame the plotting area over the cells.
-        let (px, py) = chart.plotting_area().get_pixel_range();
-        main.draw(&Rectangle::new(
-            [(px.start, py.start), (px.end - 1, py.end - 1)],
-            draw::AXIS_GREY.stroke_width(1),
-        ))?;
-
-        let top = py.start.max(0) as u32;
-        let bottom = bh.saturating_sub(py.end.max(0) as u32);
+        draw::frame(&chart, &main)?;
+        let ((_, py0), (_, py1)) = draw::plot_rect(&chart, &main);
+        let top = py0.max(0) as u32;
+        let bottom = bh.saturating_sub(py1.max(0) as u32 + 1);
         let (bar_area, legend_area) = if self.legend.is_empty() {
             (side.clone(), None)
         } else {
@@ -398,8 +405,7 @@ impl Figure for MapFigure<'_, '_> {
             &|v| diverging((v - c.neutral) / self.limit),
             &c.value_axis.text(),
             (&c.stable_label, &c.unstable_label),
-            top,
-            bar_bottom,
+            (top, bar_bottom),
             s,
         )?;
         if let Some(area) = legend_area {

@@ -28,7 +28,7 @@ pub enum RootColouring {
     /// this axis (e.g. `U [m/s]`).
     Parameter(Axis),
     /// By mode index, with a legend; `names[mode]` labels the mode (`"mode k"` when
-    /// missing). Points of one mode are joined in parameter order.
+    /// missing). Points of one mode (in each half-plane) are joined in parameter order.
     Mode(Vec<String>),
 }
 
@@ -250,12 +250,17 @@ impl Figure for LocusFigure<'_, '_> {
             .filter(|p| p.real.is_finite() && p.imag.is_finite())
             .collect();
         if let RootColouring::Mode(_) = &l.colouring {
-            let mut modes: Vec<usize> = finite.iter().map(|p| p.mode).collect();
-            modes.sort_unstable();
-            modes.dedup();
-            for m in modes {
-                let mut pts: Vec<&RootLocusPoint> =
-                    finite.iter().copied().filter(|p| p.mode == m).collect();
+            // One branch per mode and half-plane, so conjugate pairs are not joined.
+            let mut branches: Vec<(usize, bool)> =
+                finite.iter().map(|p| (p.mode, p.imag >= 0.0)).collect();
+            branches.sort_unstable();
+            branches.dedup();
+            for (m, upper) in branches {
+                let mut pts: Vec<&RootLocusPoint> = finite
+                    .iter()
+                    .copied()
+                    .filter(|p| p.mode == m && (p.imag >= 0.0) == upper)
+                    .collect();
                 pts.sort_by(|a, b| a.parameter.total_cmp(&b.parameter));
                 let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.real, p.imag)).collect();
                 let thin = PlotStyle {
@@ -273,9 +278,9 @@ impl Figure for LocusFigure<'_, '_> {
                 self.colour_of(p).rgb().mix(0.9).filled(),
             )
         }))?;
-        let (_, py) = chart.plotting_area().get_pixel_range();
-        let top = py.start.max(0) as u32;
-        let bottom = bh.saturating_sub(py.end.max(0) as u32);
+        let ((_, py0), (_, py1)) = draw::plot_rect(&chart, &main);
+        let top = py0.max(0) as u32;
+        let bottom = bh.saturating_sub(py1.max(0) as u32 + 1);
         match &l.colouring {
             RootColouring::Parameter(axis) => {
                 let p0 = self.param.0;
@@ -286,8 +291,7 @@ impl Figure for LocusFigure<'_, '_> {
                     &|v| sequential((v - p0) / span),
                     &axis.text(),
                     ("", ""),
-                    top,
-                    bottom,
+                    (top, bottom),
                     s,
                 )?;
             }
