@@ -7,6 +7,8 @@ pub mod codegen;
 pub mod compile;
 pub mod expr;
 pub mod number;
+pub mod parse;
 
 pub use expr::{Context, ExprId, Func, Node, SymbolId, SymbolKind};
 pub use number::Number;
+pub use parse::{parse, parse_with, ParseError, ParseOptions};
