@@ -5,10 +5,21 @@
 
 pub mod codegen;
 pub mod compile;
+pub mod diff;
+pub mod eval;
 pub mod expr;
 pub mod number;
 pub mod parse;
+pub mod series;
+pub mod simplify;
+pub mod subs;
+#[doc(hidden)]
+pub mod testing;
 
 pub use expr::{Context, ExprId, Func, Node, SymbolId, SymbolKind};
 pub use number::Number;
+pub use diff::{DiffCache, DiffVar, Differentiator};
+pub use eval::EvalError;
+pub use simplify::TrigReduce;
+pub use subs::Substituter;
 pub use parse::{parse, parse_with, ParseError, ParseOptions};

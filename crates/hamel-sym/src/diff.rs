@@ -1,0 +1,353 @@
+//! Symbolic differentiation: partial derivatives and the total time derivative.
+//!
+//! Both are forward-mode passes over the DAG: every node's derivative is computed once from
+//! its children's derivatives (iteratively, children first, so 10^4-deep trees are fine) and
+//! built with the canonical constructors, so results are in automatic canonical form (not
+//! expanded). A [`Differentiator`] keeps its memo between calls: differentiating many
+//! expressions that share subexpressions with respect to the same variable (∂/∂q_k of all
+//! ∂T/∂q'_j, say) differentiates each shared node once.
+//!
+//! Rules: `d sin u = cos u du`, `d cos u = -sin u du`, `d tan u = du / cos(u)^2`,
+//! `d exp u = exp u du`, `d ln u = du / u`, `d abs u = sign(u) du`, `d sign u = 0`,
+//! `d u^n = n u^(n-1) du` (numeric `n`), `d u^v = u^v (dv ln u + v du / u)` otherwise.
+//!
+//! Total time derivative: `d/dt` of a coordinate `x` of order `k` is the symbol of order
+//! `k+1`, of `t` is 1, of a parameter is 0; so `dt(e) = Σ ∂e/∂s · s' + ∂e/∂t` in one pass.
+
+use crate::expr::{Context, ExprId, Func, FxMap, Node, SymbolKind};
+
+/// What a [`Differentiator`] differentiates with respect to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DiffVar {
+    /// Partial derivative with respect to this symbol (every other symbol held constant).
+    Partial(ExprId),
+    /// Total derivative with respect to time `t` (coordinates are functions of time).
+    Time,
+}
+
+/// A memoising differentiator for one variable; reuse it for many expressions.
+#[derive(Clone, Debug)]
+pub struct Differentiator {
+    var: DiffVar,
+    memo: FxMap<ExprId, ExprId>,
+}
+
+impl Differentiator {
+    /// Partial derivatives with respect to the symbol `wrt`.
+    ///
+    /// Panics when `wrt` is not a symbol (a programmer error; [`Context::diff`] accepts any
+    /// subexpression).
+    pub fn partial(ctx: &Context, wrt: ExprId) -> Differentiator {
+        assert!(
+            ctx.symbol_id(wrt).is_some(),
+            "Differentiator::partial needs a symbol"
+        );
+        Differentiator {
+            var: DiffVar::Partial(wrt),
+            memo: FxMap::default(),
+        }
+    }
+
+    /// Total time derivatives.
+    pub fn time() -> Differentiator {
+        Differentiator {
+            var: DiffVar::Time,
+            memo: FxMap::default(),
+        }
+    }
+
+    /// The variable.
+    pub fn var(&self) -> DiffVar {
+        self.var
+    }
+
+    /// Number of memoised nodes.
+    pub fn memo_len(&self) -> usize {
+        self.memo.len()
+    }
+
+    /// Derivative of `e` (memoised across calls).
+    pub fn diff(&mut self, ctx: &mut Context, e: ExprId) -> ExprId {
+        if let Some(&d) = self.memo.get(&e) {
+            return d;
+        }
+        let mut stack: Vec<(ExprId, bool)> = vec![(e, false)];
+        let mut kids = Vec::new();
+        while let Some((x, expanded)) = stack.pop() {
+            if self.memo.contains_key(&x) {
+                continue;
+            }
+            if !expanded {
+                stack.push((x, true));
+                kids.clear();
+                ctx.push_children(x, &mut kids);
+                for &k in kids.iter().rev() {
+                    if !self.memo.contains_key(&k) {
+                        stack.push((k, false));
+                    }
+                }
+                continue;
+            }
+            let d = self.rule(ctx, x);
+            self.memo.insert(x, d);
+        }
+        self.memo[&e]
+    }
+
+    /// Derivatives of several expressions.
+    pub fn diff_many(&mut self, ctx: &mut Context, es: &[ExprId]) -> Vec<ExprId> {
+        es.iter().map(|&e| self.diff(ctx, e)).collect()
+    }
+
+    /// The derivative of node `x`, all children already differentiated.
+    fn rule(&self, ctx: &mut Context, x: ExprId) -> ExprId {
+        let d = |c: ExprId| self.memo[&c];
+        match ctx.node(x).clone() {
+            Node::Num(_) => Context::ZERO,
+            Node::Undefined => Context::UNDEFINED,
+            Node::Sym(s) => match self.var {
+                DiffVar::Partial(w) => {
+                    if x == w {
+                        Context::ONE
+                    } else {
+                        Context::ZERO
+                    }
+                }
+                DiffVar::Time => match ctx.symbol_info(s).kind {
+                    SymbolKind::Parameter => Context::ZERO,
+                    SymbolKind::Time => Context::ONE,
+                    SymbolKind::Coordinate { .. } => ctx.derivative_of_symbol(s, 1),
+                },
+            },
+            Node::Add(ts) => {
+                let ds: Vec<ExprId> = ts
+                    .iter()
+                    .map(|&t| d(t))
+                    .filter(|&v| v != Context::ZERO)
+                    .collect();
+                ctx.add_many(ds)
+            }
+            Node::Mul(fs) => {
+                let mut terms = Vec::new();
+                for (i, &f) in fs.iter().enumerate() {
+                    let df = d(f);
+                    if df == Context::ZERO {
+                        continue;
+                    }
+                    let mut parts: Vec<ExprId> = Vec::with_capacity(fs.len());
+                    parts.extend(fs[..i].iter().copied());
+                    parts.extend(fs[i + 1..].iter().copied());
+                    parts.push(df);
+                    terms.push(ctx.mul_many(parts));
+                }
+                ctx.add_many(terms)
+            }
+            Node::Pow(b, p) => {
+                let (db, dp) = (d(b), d(p));
+                if db == Context::ZERO && dp == Context::ZERO {
+                    return Context::ZERO;
+                }
+                if ctx.as_number(p).is_some() {
+                    // n b^(n-1) db
+                    let pm1 = ctx.add(p, Context::MINUS_ONE);
+                    let bp = ctx.pow(b, pm1);
+                    return ctx.mul_many([p, bp, db]);
+                }
+                // b^p (dp ln b + p db / b)
+                let mut inner = Vec::new();
+                if dp != Context::ZERO {
+                    let lnb = ctx.func(Func::Ln, b);
+                    inner.push(ctx.mul(dp, lnb));
+                }
+                if db != Context::ZERO {
+                    let binv = ctx.pow(b, Context::MINUS_ONE);
+                    inner.push(ctx.mul_many([p, db, binv]));
+                }
+                let s = ctx.add_many(inner);
+                ctx.mul(x, s)
+            }
+            Node::Func(f, a) => {
+                let da = d(a);
+                if da == Context::ZERO {
+                    return Context::ZERO;
+                }
+                let outer = match f {
+                    Func::Sin => ctx.cos(a),
+                    Func::Cos => {
+                        let s = ctx.sin(a);
+                        ctx.neg(s)
+                    }
+                    Func::Tan => {
+                        let c = ctx.cos(a);
+                        ctx.powi(c, -2)
+                    }
+                    Func::Exp => x,
+                    Func::Ln => ctx.pow(a, Context::MINUS_ONE),
+                    Func::Abs => ctx.func(Func::Sign, a),
+                    Func::Sign => return Context::ZERO,
+                };
+                ctx.mul(outer, da)
+            }
+        }
+    }
+}
+
+/// Differentiators for several variables, created on demand and kept (mechanics: ∂/∂q_k of
+/// every ∂T/∂q'_j reuses one memo per `q_k`).
+#[derive(Clone, Debug, Default)]
+pub struct DiffCache {
+    partial: FxMap<ExprId, Differentiator>,
+    time: Option<Differentiator>,
+}
+
+impl DiffCache {
+    pub fn new() -> DiffCache {
+        DiffCache::default()
+    }
+
+    /// `∂e/∂wrt` for a symbol `wrt` (any subexpression falls back to [`Context::diff`],
+    /// uncached).
+    pub fn diff(&mut self, ctx: &mut Context, e: ExprId, wrt: ExprId) -> ExprId {
+        if ctx.symbol_id(wrt).is_none() {
+            return ctx.diff(e, wrt);
+        }
+        self.partial
+            .entry(wrt)
+            .or_insert_with(|| Differentiator::partial(ctx, wrt))
+            .diff(ctx, e)
+    }
+
+    /// `d e / dt`.
+    pub fn dt(&mut self, ctx: &mut Context, e: ExprId) -> ExprId {
+        self.time
+            .get_or_insert_with(Differentiator::time)
+            .diff(ctx, e)
+    }
+}
+
+impl Context {
+    /// Partial derivative `∂e/∂wrt`. `wrt` is normally a symbol (a parameter, a coordinate, a
+    /// coordinate's derivative such as `x'`, or `t` held explicit); any other subexpression
+    /// (`sin(theta)`, `x*y`) is treated as an independent variable: its occurrences in `e`
+    /// (as found by [`Context::subs`]) are replaced by a fresh symbol, differentiated, and
+    /// substituted back.
+    pub fn diff(&mut self, e: ExprId, wrt: ExprId) -> ExprId {
+        if self.symbol_id(wrt).is_some() {
+            let mut d = Differentiator::partial(self, wrt);
+            return d.diff(self, e);
+        }
+        if self.as_number(wrt).is_some() || wrt == Context::UNDEFINED {
+            // a derivative with respect to a constant is meaningless
+            return Context::UNDEFINED;
+        }
+        let fresh = self.fresh_symbol("diffvar");
+        let e2 = self.subs(e, &[(wrt, fresh)]);
+        let mut d = Differentiator::partial(self, fresh);
+        let de = d.diff(self, e2);
+        self.subs(de, &[(fresh, wrt)])
+    }
+
+    /// Total time derivative `de/dt` (coordinates `x` → `x'`, `x'` → `x''`, `t` → 1).
+    pub fn dt(&mut self, e: ExprId) -> ExprId {
+        let mut d = Differentiator::time();
+        d.diff(self, e)
+    }
+
+    /// `∂^n e / ∂wrt^n`.
+    pub fn diff_n(&mut self, e: ExprId, wrt: ExprId, n: u32) -> ExprId {
+        let mut r = e;
+        for _ in 0..n {
+            r = self.diff(r, wrt);
+        }
+        r
+    }
+
+    /// A parameter symbol whose name is not yet used (names start with `#`, which the parser
+    /// does not accept, so they cannot clash with user symbols).
+    pub fn fresh_symbol(&mut self, hint: &str) -> ExprId {
+        let mut i = 0usize;
+        loop {
+            let name = format!("#{hint}{i}");
+            if self.lookup(&name).is_none() {
+                return self.symbol(&name);
+            }
+            i += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn basic_rules() {
+        let mut c = Context::new();
+        let x = c.symbol("x");
+        let s = c.sin(x);
+        let s2 = c.powi(s, 2);
+        let d = c.diff(s2, x);
+        let co = c.cos(x);
+        let expect = c.mul_many([Context::TWO, s, co]);
+        assert_eq!(d, expect);
+        let l = c.func(Func::Ln, x);
+        assert_eq!(c.diff(l, x), c.pow(x, Context::MINUS_ONE));
+        // x^x
+        let xx = c.pow(x, x);
+        let d = c.diff(xx, x);
+        let lx = c.func(Func::Ln, x);
+        let one_plus = c.add(Context::ONE, lx);
+        assert_eq!(d, c.mul(xx, one_plus));
+    }
+
+    #[test]
+    fn dt_of_kinetic_energy() {
+        let mut c = Context::new();
+        let r = c.coordinate("r");
+        let th = c.coordinate("theta");
+        let m = c.symbol("m");
+        let rd = c.symbol("r'");
+        let thd = c.symbol("theta'");
+        let rdd = c.symbol("r''");
+        let thdd = c.symbol("theta''");
+        let _ = (r, th);
+        let rd2 = c.powi(rd, 2);
+        let r2 = c.powi(r, 2);
+        let thd2 = c.powi(thd, 2);
+        let a = c.mul(r2, thd2);
+        let s = c.add(rd2, a);
+        let t = c.mul_many([Context::HALF, m, s]);
+        let d = c.dt(t);
+        let e1 = c.mul_many([m, rd, rdd]);
+        let e2 = c.mul_many([m, r, rd, thd2]);
+        let e3 = c.mul_many([m, r2, thd, thdd]);
+        let expect = c.add_many([e1, e2, e3]);
+        let de = c.expand(d);
+        assert_eq!(de, expect);
+    }
+
+    #[test]
+    fn deep_tree_does_not_overflow() {
+        let mut c = Context::new();
+        let x = c.symbol("x");
+        let mut e = x;
+        for _ in 0..20000 {
+            let s = c.sin(e);
+            e = c.add(s, x);
+        }
+        let d = c.diff(e, x);
+        assert!(c.dag_size(&[d]) > 20000);
+    }
+
+    #[test]
+    fn diff_wrt_subexpression() {
+        let mut c = Context::new();
+        let x = c.symbol("x");
+        let s = c.sin(x);
+        let s3 = c.powi(s, 3);
+        let d = c.diff(s3, s);
+        let three = c.int(3);
+        let s2 = c.powi(s, 2);
+        assert_eq!(d, c.mul(three, s2));
+    }
+}
