@@ -1,0 +1,118 @@
+//! Dense kernels: LU, faer eigen wrapper (residual identities), Hessenberg–QR against faer.
+
+use faer::{c64, Par};
+use hamel_num::linalg::{eigen, eigenvalues, solve, HessenbergQr, LinalgError, Lu};
+use hamel_num::track::max_weight_assignment;
+use proptest::prelude::*;
+
+fn norm1(a: &[f64]) -> f64 {
+    a.iter().map(|v| v.abs()).sum::<f64>().max(1e-300)
+}
+
+#[test]
+fn lu_solves_and_reports_singular_column() {
+    let a = [4.0, 1.0, 2.0, 1.0, 3.0, 0.5, 2.0, 0.5, 5.0];
+    let x = [1.0, -2.0, 3.0];
+    let b: Vec<f64> = (0..3).map(|i| (0..3).map(|j| a[i * 3 + j] * x[j]).sum()).collect();
+    let s = solve(&a, &b).unwrap();
+    for i in 0..3 {
+        assert!((s[i] - x[i]).abs() < 1e-14, "{s:?}");
+    }
+    // column 2 = column 0 + column 1
+    let sing = [1.0, 2.0, 3.0, 4.0, 5.0, 9.0, 7.0, 8.0, 15.0];
+    match Lu::with_size(3).factor(&sing) {
+        Err(LinalgError::Singular { column, .. }) => assert_eq!(column, 2),
+        other => panic!("expected singular, got {other:?}"),
+    }
+    let nan = [1.0, f64::NAN, 0.0, 1.0];
+    assert!(matches!(
+        Lu::with_size(2).factor(&nan),
+        Err(LinalgError::NonFinite { row: 0, col: 1, .. })
+    ));
+}
+
+/// Match two eigenvalue lists (minimum total distance) and return the largest distance.
+fn max_matched_distance(a: &[c64], b: &[c64]) -> f64 {
+    let n = a.len();
+    let w: Vec<f64> = (0..n * n).map(|k| -(a[k / n] - b[k % n]).norm()).collect();
+    let col = max_weight_assignment(&w, n);
+    (0..n).map(|i| (a[i] - b[col[i]]).norm()).fold(0.0, f64::max)
+}
+
+#[test]
+fn hqr_on_known_spectra() {
+    // companion matrix of (λ−1)(λ−2)(λ²+1) = λ⁴ − 3λ³ + 3λ² − 3λ + 2
+    let comp = [
+        3.0, -3.0, 3.0, -2.0, //
+        1.0, 0.0, 0.0, 0.0, //
+        0.0, 1.0, 0.0, 0.0, //
+        0.0, 0.0, 1.0, 0.0,
+    ];
+    let mut qr = HessenbergQr::new(4);
+    let (mut re, mut im) = ([0.0; 4], [0.0; 4]);
+    qr.eigenvalues(&comp, &mut re, &mut im).unwrap();
+    let got: Vec<c64> = (0..4).map(|k| c64::new(re[k], im[k])).collect();
+    let want = [c64::new(1.0, 0.0), c64::new(2.0, 0.0), c64::new(0.0, 1.0), c64::new(0.0, -1.0)];
+    assert!(max_matched_distance(&got, &want) < 1e-12, "{got:?}");
+    // upper triangular: eigenvalues are the diagonal
+    let tri = [1.0, 5.0, -3.0, 0.0, -2.0, 7.0, 0.0, 0.0, 0.5];
+    let mut qr3 = HessenbergQr::new(3);
+    let (mut re, mut im) = ([0.0; 3], [0.0; 3]);
+    qr3.eigenvalues(&tri, &mut re, &mut im).unwrap();
+    let got: Vec<c64> = (0..3).map(|k| c64::new(re[k], im[k])).collect();
+    let want = [c64::new(1.0, 0.0), c64::new(-2.0, 0.0), c64::new(0.5, 0.0)];
+    assert!(max_matched_distance(&got, &want) < 1e-14, "{got:?}");
+    // non-finite input is an error, not a panic
+    let mut bad = tri;
+    bad[4] = f64::INFINITY;
+    assert!(matches!(
+        qr3.eigenvalues(&bad, &mut re, &mut im),
+        Err(LinalgError::NonFinite { row: 1, col: 1, .. })
+    ));
+}
+
+fn matrix(max_n: usize) -> impl Strategy<Value = (usize, Vec<f64>)> {
+    (1..=max_n).prop_flat_map(|n| (Just(n), prop::collection::vec(-10.0f64..10.0, n * n)))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// A·V ≈ V·Λ column by column, ‖A v − λ v‖ ≤ 100 n ε ‖A‖₁ ‖v‖ (backward-stable residual).
+    #[test]
+    fn faer_eigen_residual((n, a) in matrix(8)) {
+        let e = eigen(&a, n, Par::Seq).unwrap();
+        let an = norm1(&a);
+        for (l, v) in e.values.iter().zip(&e.vectors) {
+            let vn: f64 = v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+            for i in 0..n {
+                let mut r = -*l * v[i];
+                for j in 0..n {
+                    r += v[j] * a[i * n + j];
+                }
+                prop_assert!(r.norm() <= 100.0 * n as f64 * f64::EPSILON * an * vn,
+                    "residual {} at n = {n}", r.norm());
+            }
+        }
+    }
+
+    /// Hessenberg–QR eigenvalues agree with faer's and satisfy Σλ = tr A.
+    #[test]
+    fn hqr_matches_faer((n, a) in matrix(8)) {
+        let mut qr = HessenbergQr::new(n);
+        let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
+        qr.eigenvalues(&a, &mut re, &mut im).unwrap();
+        let ours: Vec<c64> = (0..n).map(|k| c64::new(re[k], im[k])).collect();
+        let theirs = eigenvalues(&a, n, Par::Seq).unwrap();
+        let an = norm1(&a);
+        // eigenvalues of random matrices can be ill-conditioned near defective cases:
+        // the sqrt(ε)-level tolerance covers a double root, anything worse would be a bug
+        let d = max_matched_distance(&ours, &theirs);
+        prop_assert!(d <= 1e-6 * an, "n = {n}: max distance {d}, ours {ours:?}, faer {theirs:?}");
+        let tr: f64 = (0..n).map(|i| a[i * n + i]).sum();
+        let sum: f64 = re.iter().sum();
+        let isum: f64 = im.iter().sum();
+        prop_assert!((tr - sum).abs() <= 1e-12 * n as f64 * an);
+        prop_assert!(isum.abs() <= 1e-12 * n as f64 * an);
+    }
+}

@@ -1,0 +1,137 @@
+//! Modes of closed-form systems: frequencies, damping ratios, classification, A·V = V·Λ.
+
+mod lin_models;
+
+use hamel_num::linalg::DenseMatrix;
+use hamel_num::modes::{modes, modes_of_matrix, ModeStability, ModesOptions};
+use lin_models::{Chain2, Oscillator};
+
+fn osc(m: f64, c: f64, k: f64) -> [f64; 5] {
+    [m, c, k, 0.0, 0.0]
+}
+
+#[test]
+fn damped_oscillator_frequency_and_damping_ratio() {
+    // m = 2 kg, c = 0.6 N s/m, k = 8 N/m: ω_n = sqrt(k/m) = 2 rad/s, ζ = c/(2 sqrt(k m)) = 0.075
+    let r = modes(&Oscillator, 0.0, &[0.0, 0.0], &osc(2.0, 0.6, 8.0), &ModesOptions::default()).unwrap();
+    assert_eq!(r.modes.len(), 2);
+    let wn = 2.0;
+    let zeta = 0.075;
+    let wd = wn * (1.0f64 - zeta * zeta).sqrt();
+    for m in &r.modes {
+        // central differences on a linear rhs are exact to round-off (~1e-10 relative)
+        assert!((m.natural_frequency_rad_s - wn).abs() < 1e-9, "{m:?}");
+        assert!((m.damping_ratio - zeta).abs() < 1e-9);
+        assert!((m.damped_frequency_rad_s - wd).abs() < 1e-9);
+        assert!((m.damped_frequency_hz - wd / (2.0 * std::f64::consts::PI)).abs() < 1e-9);
+        assert_eq!(m.stability, ModeStability::Stable);
+        assert!(!m.is_real);
+    }
+    // conjugate pair, Im > 0 first
+    assert!(r.modes[0].eigenvalue.im > 0.0 && r.modes[1].eigenvalue.im < 0.0);
+    assert!(r.stable);
+    assert!((r.max_growth_rate + zeta * wn).abs() < 1e-9);
+    // shape of the mode λ: x' = λ x, normalised so the largest component is exactly 1
+    let m0 = &r.modes[0];
+    let (s0, s1) = (m0.shape[0], m0.shape[1]);
+    assert!(s1.re == 1.0 && s1.im == 0.0, "|λ| = 2 > 1 so x' is the largest component");
+    // s1 = λ s0  =>  s0 = 1/λ
+    let l = m0.eigenvalue;
+    let inv = (l.re / (l.re * l.re + l.im * l.im), -l.im / (l.re * l.re + l.im * l.im));
+    assert!((s0.re - inv.0).abs() < 1e-9 && (s0.im - inv.1).abs() < 1e-9);
+}
+
+#[test]
+fn undamped_oscillator_is_marginal_and_stable() {
+    let r = modes(&Oscillator, 0.0, &[0.0, 0.0], &osc(1.0, 0.0, 9.0), &ModesOptions::default()).unwrap();
+    for m in &r.modes {
+        assert_eq!(m.stability, ModeStability::Marginal);
+        assert!((m.natural_frequency_rad_s - 3.0).abs() < 1e-9);
+        assert!(m.damping_ratio.abs() < 1e-9);
+    }
+    assert!(r.stable, "no growing mode: stable (marginally)");
+}
+
+#[test]
+fn real_positive_root_is_divergence() {
+    // k − q = −4: x'' = 4 x, λ = ±2
+    let r = modes(&Oscillator, 0.0, &[0.0, 0.0], &[1.0, 0.0, 1.0, 0.0, 5.0], &ModesOptions::default())
+        .unwrap();
+    assert!(!r.stable);
+    let unstable: Vec<_> = r.unstable_modes().collect();
+    assert_eq!(unstable.len(), 1);
+    assert_eq!(unstable[0].stability, ModeStability::Divergence);
+    assert!(unstable[0].is_real);
+    assert!((unstable[0].growth_rate - 2.0).abs() < 1e-9);
+    assert_eq!(unstable[0].damped_frequency_rad_s, 0.0);
+    assert!((unstable[0].damping_ratio + 1.0).abs() < 1e-12, "ζ = −Re/|λ| = −1");
+    // negative damping: flutter
+    let r = modes(&Oscillator, 0.0, &[0.0, 0.0], &[1.0, 0.1, 1.0, 0.3, 0.0], &ModesOptions::default())
+        .unwrap();
+    assert!(r.modes.iter().all(|m| m.stability == ModeStability::Flutter));
+}
+
+#[test]
+fn two_dof_chain_frequencies() {
+    // wall –k– m –k– m: ω² = (k/m)(3 ∓ √5)/2
+    let (m, k) = (1.5, 6.0);
+    let r = modes(&Chain2, 0.0, &[0.0; 4], &[m, k], &ModesOptions::default()).unwrap();
+    let s5 = 5.0f64.sqrt();
+    let w1 = (k / m * (3.0 - s5) / 2.0).sqrt();
+    let w2 = (k / m * (3.0 + s5) / 2.0).sqrt();
+    let got: Vec<f64> = r.modes.iter().map(|md| md.natural_frequency_rad_s).collect();
+    for (g, w) in got.iter().zip([w1, w1, w2, w2]) {
+        assert!((g - w).abs() < 1e-9 * w, "{got:?} vs {w1}, {w2}");
+    }
+    // sorted by |λ| then Im descending
+    assert!(r.modes[0].eigenvalue.im > 0.0 && r.modes[2].eigenvalue.im > 0.0);
+    // low mode in phase (x2/x1 = (1+√5)/2 = golden ratio), high mode out of phase
+    let ratio = |md: &hamel_num::modes::Mode| {
+        let (a, b) = (md.shape[0], md.shape[1]);
+        (b.re * a.re + b.im * a.im) / (a.re * a.re + a.im * a.im)
+    };
+    assert!((ratio(&r.modes[0]) - (1.0 + s5) / 2.0).abs() < 1e-8);
+    assert!((ratio(&r.modes[2]) - (1.0 - s5) / 2.0).abs() < 1e-8);
+}
+
+#[test]
+fn residual_av_equals_v_lambda_on_a_nonnormal_matrix() {
+    let n = 5;
+    let data: Vec<f64> = (0..n * n)
+        .map(|k| ((k * 7919 % 23) as f64 - 11.0) / 3.0 + if k % (n + 1) == 0 { 2.0 } else { 0.0 })
+        .collect();
+    let a = DenseMatrix::from_row_major(n, n, data.clone());
+    let names: Vec<String> = (0..n).map(|i| format!("s{i}")).collect();
+    let r = modes_of_matrix(&a, &names, &ModesOptions::default()).unwrap();
+    let an: f64 = data.iter().map(|v| v.abs()).sum();
+    for m in &r.modes {
+        let v = &m.shape;
+        let l = m.eigenvalue;
+        let vn: f64 = v.iter().map(|z| z.re * z.re + z.im * z.im).sum::<f64>().sqrt();
+        for i in 0..n {
+            let (mut rr, mut ri) = (-(l.re * v[i].re - l.im * v[i].im), -(l.re * v[i].im + l.im * v[i].re));
+            for j in 0..n {
+                rr += data[i * n + j] * v[j].re;
+                ri += data[i * n + j] * v[j].im;
+            }
+            assert!(rr.hypot(ri) <= 100.0 * n as f64 * f64::EPSILON * an * vn);
+        }
+    }
+}
+
+#[test]
+fn wrong_shape_and_bad_options_are_errors() {
+    let a = DenseMatrix::zeros(2, 3);
+    let names = vec!["a".to_string(), "b".to_string()];
+    assert!(modes_of_matrix(&a, &names, &ModesOptions::default()).is_err());
+    let opts = ModesOptions {
+        stability_tolerance: f64::NAN,
+        ..Default::default()
+    };
+    let err = modes_of_matrix(&DenseMatrix::zeros(2, 2), &names, &opts).unwrap_err();
+    assert!(err.to_string().contains("stability_tolerance"), "{err}");
+    // a non-finite parameter names itself
+    let err = modes(&Oscillator, 0.0, &[0.0, 0.0], &[1.0, f64::NAN, 1.0, 0.0, 0.0], &ModesOptions::default())
+        .unwrap_err();
+    assert!(err.to_string().contains("`c`"), "{err}");
+}
