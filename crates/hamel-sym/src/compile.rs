@@ -545,39 +545,59 @@ pub(crate) fn lower(
     Ok(eliminate_dead(&lw.defs, &outs, inputs.len()))
 }
 
-/// Drop values no output depends on and renumber.
+/// Order the values for short lifetimes and drop those no output depends on: a post-order
+/// walk from the outputs that visits the operand needing more registers first (Sethi-Ullman
+/// numbers), so a long sum evaluates term by term instead of computing every term first.
 fn eliminate_dead(defs: &[Def], outputs: &[u32], n_inputs: usize) -> Program {
-    let mut live = vec![false; defs.len()];
-    for &o in outputs {
-        live[o as usize] = true;
-    }
-    for i in (0..defs.len()).rev() {
-        if !live[i] {
-            continue;
-        }
-        if let Def::Op(op, a) = defs[i] {
-            for &x in &a[..op.arity()] {
-                live[x as usize] = true;
-            }
+    let mut need = vec![0u32; defs.len()];
+    for (i, d) in defs.iter().enumerate() {
+        if let Def::Op(op, a) = d {
+            let mut ns: Vec<u32> = a[..op.arity()].iter().map(|&x| need[x as usize]).collect();
+            ns.sort_unstable_by(|x, y| y.cmp(x));
+            need[i] = ns
+                .iter()
+                .enumerate()
+                .map(|(k, &n)| n + k as u32)
+                .max()
+                .unwrap_or(0)
+                .max(1);
         }
     }
     let mut new_id = vec![NONE; defs.len()];
     let mut out = Vec::new();
-    for (i, d) in defs.iter().enumerate() {
-        if !live[i] {
-            continue;
-        }
-        new_id[i] = out.len() as u32;
-        out.push(match *d {
-            Def::Op(op, a) => {
-                let mut b = [0; 3];
-                for k in 0..op.arity() {
-                    b[k] = new_id[a[k] as usize];
-                }
-                Def::Op(op, b)
+    let mut stack: Vec<(u32, bool)> = Vec::new();
+    for &o in outputs {
+        stack.push((o, false));
+        while let Some((v, expanded)) = stack.pop() {
+            if new_id[v as usize] != NONE {
+                continue;
             }
-            d => d,
-        });
+            match defs[v as usize] {
+                Def::Op(op, a) if !expanded => {
+                    stack.push((v, true));
+                    let mut ops: Vec<u32> = a[..op.arity()].to_vec();
+                    // visited first = pushed last
+                    ops.sort_by_key(|&x| need[x as usize]);
+                    for x in ops {
+                        if new_id[x as usize] == NONE {
+                            stack.push((x, false));
+                        }
+                    }
+                }
+                Def::Op(op, a) => {
+                    let mut b = [0; 3];
+                    for k in 0..op.arity() {
+                        b[k] = new_id[a[k] as usize];
+                    }
+                    new_id[v as usize] = out.len() as u32;
+                    out.push(Def::Op(op, b));
+                }
+                d => {
+                    new_id[v as usize] = out.len() as u32;
+                    out.push(d);
+                }
+            }
+        }
     }
     Program {
         defs: out,

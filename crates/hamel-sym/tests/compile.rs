@@ -1,0 +1,288 @@
+//! Tape compiler and Rust code generation: exact values, the optimisations (counted
+//! operations), errors, and generated source that rustc compiles and that agrees with the tape.
+
+use hamel_sym::codegen::rust_source;
+use hamel_sym::compile::{CompileError, Tape};
+use hamel_sym::{Context, ExprId, Func};
+
+fn xyz(c: &mut Context) -> (ExprId, ExprId, ExprId) {
+    (c.symbol("x"), c.symbol("y"), c.symbol("z"))
+}
+
+#[test]
+fn values_match_the_closed_form() {
+    let mut c = Context::new();
+    let (x, y, z) = xyz(&mut c);
+    // f = x^2 y + sin(x)/y - 3 z^(3/2) + exp(-x) ,  g = (x - y)^-2 + ln(z) cos(x)
+    let x2 = c.powi(x, 2);
+    let a = c.mul(x2, y);
+    let sx = c.sin(x);
+    let b = c.div(sx, y);
+    let r32 = c.rational(3, 2);
+    let z32 = c.pow(z, r32);
+    let m3 = c.int(-3);
+    let cterm = c.mul(m3, z32);
+    let mx = c.neg(x);
+    let ex = c.func(Func::Exp, mx);
+    let f = c.add_many([a, b, cterm, ex]);
+    let d = c.sub(x, y);
+    let d2 = c.powi(d, -2);
+    let lz = c.func(Func::Ln, z);
+    let cx = c.cos(x);
+    let lc = c.mul(lz, cx);
+    let g = c.add(d2, lc);
+    let tape = Tape::compile(&c, &[x, y, z], &[f, g]).unwrap();
+    let (xv, yv, zv) = (0.7_f64, -1.3_f64, 2.1_f64);
+    let out = tape.eval_to_vec(&[xv, yv, zv]);
+    let fe = xv * xv * yv + xv.sin() / yv - 3.0 * zv.powf(1.5) + (-xv).exp();
+    let ge = (xv - yv).powi(-2) + zv.ln() * xv.cos();
+    assert!((out[0] - fe).abs() < 1e-14 * fe.abs().max(1.0), "{} vs {fe}", out[0]);
+    assert!((out[1] - ge).abs() < 1e-14 * ge.abs().max(1.0), "{} vs {ge}", out[1]);
+    assert_eq!(tape.num_inputs(), 3);
+    assert_eq!(tape.num_outputs(), 2);
+}
+
+#[test]
+fn integer_powers_are_multiplication_chains() {
+    let mut c = Context::new();
+    let x = c.symbol("x");
+    // x^5 = ((x^2)^2) x: three multiplications
+    let x5 = c.powi(x, 5);
+    let t = Tape::compile(&c, &[x], &[x5]).unwrap();
+    assert_eq!(t.op_count(), 3);
+    assert!((t.eval_to_vec(&[1.1])[0] - 1.1f64.powi(5)).abs() < 1e-14);
+    // x^-1 is one reciprocal, x^(1/2) one sqrt, x^(3/2) = x sqrt(x) two
+    let xm1 = c.powi(x, -1);
+    let xh = c.sqrt(x);
+    let r32 = c.rational(3, 2);
+    let x32 = c.pow(x, r32);
+    for (e, n) in [(xm1, 1), (xh, 1), (x32, 2)] {
+        assert_eq!(Tape::compile(&c, &[x], &[e]).unwrap().op_count(), n);
+    }
+    // x^2, x^3, x^4 together share the square: x2, x2*x, x2*x2
+    let x2 = c.powi(x, 2);
+    let x3 = c.powi(x, 3);
+    let x4 = c.powi(x, 4);
+    assert_eq!(Tape::compile(&c, &[x], &[x2, x3, x4]).unwrap().op_count(), 3);
+}
+
+#[test]
+fn negative_terms_are_subtracted_and_quotients_are_one_division() {
+    let mut c = Context::new();
+    let (x, y, z) = xyz(&mut c);
+    let d = c.sub(x, y); // x + (-1) y
+    assert_eq!(Tape::compile(&c, &[x, y], &[d]).unwrap().op_count(), 1);
+    // x*y/z^2 = (x*y)/(z*z): three operations, no reciprocal
+    let z2 = c.powi(z, -2);
+    let q = c.mul_many([x, y, z2]);
+    let t = Tape::compile(&c, &[x, y, z], &[q]).unwrap();
+    assert_eq!(t.op_count(), 3);
+    assert!((t.eval_to_vec(&[2.0, 3.0, 4.0])[0] - 6.0 / 16.0).abs() < 1e-15);
+    // x - 3 y z: a fused multiply-subtract after y*z
+    let three = c.int(3);
+    let yz3 = c.mul_many([three, y, z]);
+    let s = c.sub(x, yz3);
+    let t = Tape::compile(&c, &[x, y, z], &[s]).unwrap();
+    assert_eq!(t.len(), 2);
+    assert_eq!(t.eval_to_vec(&[1.0, 2.0, 5.0])[0], 1.0 - 30.0);
+}
+
+#[test]
+fn products_are_shared_across_outputs() {
+    let mut c = Context::new();
+    let (x, y, z) = xyz(&mut c);
+    let w = c.symbol("w");
+    let a = c.mul_many([x, y, z]);
+    let b = c.mul_many([x, y, w]);
+    let t = Tape::compile(&c, &[x, y, z, w], &[a, b]).unwrap();
+    // x*y once, then *z and *w
+    assert_eq!(t.op_count(), 3);
+    assert_eq!(t.eval_to_vec(&[2.0, 3.0, 5.0, 7.0]), vec![30.0, 42.0]);
+    // the same subtree in two outputs is computed once
+    let s = c.sin(a);
+    let e1 = c.add(s, x);
+    let e2 = c.mul(s, y);
+    let t = Tape::compile(&c, &[x, y, z, w], &[e1, e2]).unwrap();
+    assert_eq!(t.op_count(), 2 + 1 + 2);
+}
+
+#[test]
+fn liveness_keeps_the_work_buffer_small() {
+    // a long sum of products of sines: 200 terms, each live only briefly
+    let mut c = Context::new();
+    let x = c.symbol("x");
+    let mut terms = Vec::new();
+    let mut expect = 0.0;
+    let xv = 0.3_f64;
+    for k in 1..=200 {
+        let kc = c.int(k);
+        let kx = c.mul(kc, x);
+        let s = c.sin(kx);
+        let co = c.cos(kx);
+        terms.push(c.mul(s, co));
+        expect += (k as f64 * xv).sin() * (k as f64 * xv).cos();
+    }
+    let f = c.add_many(terms);
+    let t = Tape::compile(&c, &[x], &[f]).unwrap();
+    assert!(t.len() > 700, "{} instructions", t.len());
+    // inputs + 200 constants + a handful of registers
+    assert!(t.work_len() < 1 + 200 + 10, "work_len {}", t.work_len());
+    let v = t.eval_to_vec(&[xv])[0];
+    assert!((v - expect).abs() < 1e-12, "{v} vs {expect}");
+}
+
+#[test]
+fn errors_name_the_problem() {
+    let mut c = Context::new();
+    let (x, y, _) = xyz(&mut c);
+    let m = c.symbol("m");
+    let f = c.mul(m, x);
+    let e = Tape::compile(&c, &[x], &[y, f]).unwrap_err();
+    assert_eq!(
+        e,
+        CompileError::UnknownSymbol {
+            name: "y".into(),
+            output: 0
+        }
+    );
+    let e = Tape::compile(&c, &[x, y], &[y, f]).unwrap_err();
+    assert_eq!(
+        e,
+        CompileError::UnknownSymbol {
+            name: "m".into(),
+            output: 1
+        }
+    );
+    assert!(e.to_string().contains("`m`"), "{e}");
+    let e = Tape::compile(&c, &[x, f], &[x]).unwrap_err();
+    assert_eq!(e, CompileError::InputNotSymbol { index: 1 });
+    let e = Tape::compile(&c, &[x, y, x], &[x]).unwrap_err();
+    assert_eq!(
+        e,
+        CompileError::DuplicateInput {
+            name: "x".into(),
+            first: 0,
+            second: 2
+        }
+    );
+    let u = c.div(x, Context::ZERO);
+    let e = Tape::compile(&c, &[x], &[x, u]).unwrap_err();
+    assert_eq!(e, CompileError::Undefined { output: 1 });
+    let e = rust_source(&c, "not valid", &[x], &[x]).unwrap_err();
+    assert!(matches!(e, CompileError::InvalidName { .. }));
+    assert!(rust_source(&c, "fn", &[x], &[x]).is_err());
+}
+
+#[test]
+fn outputs_that_are_inputs_or_constants() {
+    let mut c = Context::new();
+    let (x, y, _) = xyz(&mut c);
+    let h = Context::HALF;
+    let t = Tape::compile(&c, &[x, y], &[y, h, x]).unwrap();
+    assert!(t.is_empty());
+    assert_eq!(t.eval_to_vec(&[1.5, 2.5]), vec![2.5, 0.5, 1.5]);
+}
+
+/// A deterministic pseudo-random expression over x, y, z (every operation kind appears).
+fn pseudo_random_expr(c: &mut Context, seed: &mut u64, depth: u32) -> ExprId {
+    let mut next = || {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 33) as u32
+    };
+    let r = next();
+    if depth == 0 || r % 7 == 0 {
+        return match next() % 5 {
+            0 => c.symbol("x"),
+            1 => c.symbol("y"),
+            2 => c.symbol("z"),
+            3 => c.rational((next() % 9) as i64 - 4, (next() % 3 + 1) as i64),
+            _ => c.float(0.25 + (next() % 100) as f64 / 37.0),
+        };
+    }
+    let a = pseudo_random_expr(c, seed, depth - 1);
+    let b = pseudo_random_expr(c, seed, depth - 1);
+    match r % 11 {
+        0 | 1 => c.add(a, b),
+        2 => c.sub(a, b),
+        3 | 4 => c.mul(a, b),
+        5 => {
+            let one = Context::ONE;
+            let sq = c.mul(b, b);
+            let den = c.add(one, sq);
+            c.div(a, den)
+        }
+        6 => c.powi(a, (r % 5) as i64 - 2),
+        7 => c.sin(a),
+        8 => c.cos(b),
+        9 => {
+            let sq = c.mul(a, a);
+            let one = Context::ONE;
+            let p = c.add(sq, one);
+            c.sqrt(p)
+        }
+        _ => {
+            let sq = c.mul(a, a);
+            let p = c.add(sq, Context::TWO);
+            let l = c.func(Func::Ln, p);
+            let e = c.func(Func::Abs, b);
+            c.add(l, e)
+        }
+    }
+}
+
+/// Generated source compiles with rustc and gives the tape's values.
+#[test]
+fn generated_rust_compiles_and_agrees_with_the_tape() {
+    let mut c = Context::new();
+    let (x, y, z) = xyz(&mut c);
+    let mut seed = 42;
+    let outs: Vec<ExprId> = (0..24)
+        .map(|_| pseudo_random_expr(&mut c, &mut seed, 5))
+        .collect();
+    let inputs = [x, y, z];
+    let src = rust_source(&c, "random_exprs", &inputs, &outs).unwrap();
+    let tape = Tape::compile(&c, &inputs, &outs).unwrap();
+    let points = [[0.3, -0.8, 1.7], [1.9, 0.4, -0.6], [-2.2, 1.1, 0.05]];
+    let dir = std::env::temp_dir().join(format!("hamel_codegen_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let main = format!(
+        "{src}\nfn main() {{\n    let pts: [[f64; 3]; 3] = {points:?};\n    for p in &pts {{\n        let mut out = [0.0f64; {n}];\n        random_exprs(p, &mut out);\n        for v in &out {{ println!(\"{{:e}}\", v); }}\n    }}\n}}\n",
+        n = outs.len()
+    );
+    let file = dir.join("gen.rs");
+    std::fs::write(&file, &main).unwrap();
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let exe = dir.join("gen_bin");
+    let status = std::process::Command::new(&rustc)
+        .args(["--edition", "2021", "-O", "-o"])
+        .arg(&exe)
+        .arg(&file)
+        .status()
+        .expect("rustc runs");
+    assert!(status.success(), "generated code does not compile:\n{main}");
+    let run = std::process::Command::new(&exe).output().unwrap();
+    let text = String::from_utf8(run.stdout).unwrap();
+    let got: Vec<f64> = text.lines().map(|l| l.parse().unwrap()).collect();
+    assert_eq!(got.len(), points.len() * outs.len());
+    let mut k = 0;
+    let mut compared = 0;
+    for p in &points {
+        let want = tape.eval_to_vec(p);
+        for w in want {
+            let g = got[k];
+            k += 1;
+            if w.is_nan() {
+                assert!(g.is_nan());
+                continue;
+            }
+            // same operations in the same order: identical up to the printed digits
+            assert!(
+                (g - w).abs() <= 1e-15 * w.abs().max(1e-300) || g == w,
+                "{g} vs {w}"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared > 50);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,317 @@
+//! Property tests of the engine on random expressions:
+//!
+//! - a compiled tape (several outputs at once) equals tree evaluation, both an independent
+//!   reference evaluator in this file and `Context::eval`;
+//! - symbolic derivatives (`Context::diff`, compiled as a Jacobian tape) equal forward-mode
+//!   automatic differentiation with `num_dual::Dual64` of the same tree.
+//!
+//! Points where a value is non-finite, huge, or ill-conditioned (a relative input change of
+//! 1e-9 moves the value by more than 1e-5 relative: near a pole of `tan` or `1/x`, a branch of
+//! `abs`, or heavy cancellation) are skipped; each case must still compare at least one point
+//! of its random points most of the time, which the counters at the end check.
+
+use hamel_sym::compile::Tape;
+use hamel_sym::{Context, ExprId, Func, Node, Number};
+use num_dual::{Dual64, DualNum};
+use proptest::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A random expression before canonicalisation.
+#[derive(Clone, Debug)]
+enum Ast {
+    Var(usize),
+    Int(i64),
+    Rat(i64, i64),
+    Flt(f64),
+    Add(Vec<Ast>),
+    Mul(Vec<Ast>),
+    Sub(Box<Ast>, Box<Ast>),
+    Div(Box<Ast>, Box<Ast>),
+    Powi(Box<Ast>, i64),
+    /// `a ^ (p/2)`.
+    PowHalf(Box<Ast>, i64),
+    /// `a ^ b` with a symbolic exponent.
+    PowSym(Box<Ast>, Box<Ast>),
+    Fun(Func, Box<Ast>),
+}
+
+const VARS: [&str; 3] = ["x", "y", "z"];
+
+fn ast() -> impl Strategy<Value = Ast> {
+    let leaf = prop_oneof![
+        4 => (0..VARS.len()).prop_map(Ast::Var),
+        1 => (-5i64..6).prop_map(Ast::Int),
+        1 => (-7i64..8, 1i64..5).prop_map(|(n, d)| Ast::Rat(n, d)),
+        1 => (-3.0f64..3.0).prop_map(Ast::Flt),
+    ];
+    leaf.prop_recursive(4, 40, 4, |inner| {
+        let func = prop_oneof![
+            Just(Func::Sin),
+            Just(Func::Cos),
+            Just(Func::Tan),
+            Just(Func::Exp),
+            Just(Func::Ln),
+            Just(Func::Abs),
+            Just(Func::Sign),
+        ];
+        prop_oneof![
+            3 => prop::collection::vec(inner.clone(), 2..5).prop_map(Ast::Add),
+            3 => prop::collection::vec(inner.clone(), 2..4).prop_map(Ast::Mul),
+            2 => (inner.clone(), inner.clone()).prop_map(|(a, b)| Ast::Sub(Box::new(a), Box::new(b))),
+            2 => (inner.clone(), inner.clone()).prop_map(|(a, b)| Ast::Div(Box::new(a), Box::new(b))),
+            2 => (inner.clone(), -4i64..6).prop_map(|(a, n)| Ast::Powi(Box::new(a), n)),
+            1 => (inner.clone(), -3i64..4).prop_map(|(a, p)| Ast::PowHalf(Box::new(a), p)),
+            1 => (inner.clone(), inner.clone()).prop_map(|(a, b)| Ast::PowSym(Box::new(a), Box::new(b))),
+            2 => (func, inner).prop_map(|(f, a)| Ast::Fun(f, Box::new(a))),
+        ]
+    })
+}
+
+fn build(c: &mut Context, a: &Ast) -> ExprId {
+    match a {
+        Ast::Var(i) => c.symbol(VARS[*i]),
+        Ast::Int(n) => c.int(*n),
+        Ast::Rat(n, d) => c.rational(*n, *d),
+        Ast::Flt(x) => c.float(*x),
+        Ast::Add(v) => {
+            let ts: Vec<ExprId> = v.iter().map(|t| build(c, t)).collect();
+            c.add_many(ts)
+        }
+        Ast::Mul(v) => {
+            let fs: Vec<ExprId> = v.iter().map(|t| build(c, t)).collect();
+            c.mul_many(fs)
+        }
+        Ast::Sub(a, b) => {
+            let (a, b) = (build(c, a), build(c, b));
+            c.sub(a, b)
+        }
+        Ast::Div(a, b) => {
+            let (a, b) = (build(c, a), build(c, b));
+            c.div(a, b)
+        }
+        Ast::Powi(a, n) => {
+            let a = build(c, a);
+            c.powi(a, *n)
+        }
+        Ast::PowHalf(a, p) => {
+            let a = build(c, a);
+            let e = c.rational(*p, 2);
+            c.pow(a, e)
+        }
+        Ast::PowSym(a, b) => {
+            let (a, b) = (build(c, a), build(c, b));
+            c.pow(a, b)
+        }
+        Ast::Fun(f, a) => {
+            let a = build(c, a);
+            c.func(*f, a)
+        }
+    }
+}
+
+fn sign(x: f64) -> f64 {
+    Func::Sign.eval(x)
+}
+
+/// Reference evaluation of the canonical tree, written independently of the compiler:
+/// value and a magnitude (the same evaluation with sums of absolute values) that bounds the
+/// rounding error of reordered sums.
+fn ref_eval(c: &Context, e: ExprId, x: &[f64; 3]) -> (f64, f64) {
+    match c.node(e) {
+        Node::Num(n) => (n.to_f64(), n.to_f64().abs()),
+        Node::Sym(s) => {
+            let i = VARS.iter().position(|v| *v == c.symbol_name(*s)).unwrap();
+            (x[i], x[i].abs())
+        }
+        Node::Add(ts) => ts.iter().fold((0.0, 0.0), |(v, m), &t| {
+            let (tv, tm) = ref_eval(c, t, x);
+            (v + tv, m + tm)
+        }),
+        Node::Mul(fs) => fs.iter().fold((1.0, 1.0), |(v, m), &f| {
+            let (fv, fm) = ref_eval(c, f, x);
+            (v * fv, m * fm)
+        }),
+        Node::Pow(b, p) => {
+            let (bv, bm) = ref_eval(c, *b, x);
+            match c.as_number(*p) {
+                Some(Number::Rational(n, 1)) => {
+                    let v = bv.powi(n as i32);
+                    (v, if n >= 0 { bm.powi(n as i32) } else { v.abs() })
+                }
+                _ => {
+                    let (pv, _) = ref_eval(c, *p, x);
+                    let v = bv.powf(pv);
+                    (v, v.abs())
+                }
+            }
+        }
+        Node::Func(f, a) => {
+            let (av, _) = ref_eval(c, *a, x);
+            let v = f.eval(av);
+            (v, v.abs())
+        }
+        Node::Undefined => (f64::NAN, f64::NAN),
+    }
+}
+
+/// Forward-mode derivative of the canonical tree with respect to variable `k`.
+fn dual_eval(c: &Context, e: ExprId, x: &[f64; 3], k: usize) -> Dual64 {
+    match c.node(e) {
+        Node::Num(n) => Dual64::from(n.to_f64()),
+        Node::Sym(s) => {
+            let i = VARS.iter().position(|v| *v == c.symbol_name(*s)).unwrap();
+            Dual64::new(x[i], if i == k { 1.0 } else { 0.0 })
+        }
+        Node::Add(ts) => ts
+            .iter()
+            .fold(Dual64::from(0.0), |acc, &t| acc + dual_eval(c, t, x, k)),
+        Node::Mul(fs) => fs
+            .iter()
+            .fold(Dual64::from(1.0), |acc, &f| acc * dual_eval(c, f, x, k)),
+        Node::Pow(b, p) => {
+            let bd = dual_eval(c, *b, x, k);
+            match c.as_number(*p) {
+                Some(Number::Rational(n, 1)) => bd.powi(n as i32),
+                Some(n) => bd.powf(n.to_f64()),
+                None => (dual_eval(c, *p, x, k) * bd.ln()).exp(),
+            }
+        }
+        Node::Func(f, a) => {
+            let ad = dual_eval(c, *a, x, k);
+            match f {
+                Func::Sin => ad.sin(),
+                Func::Cos => ad.cos(),
+                Func::Tan => ad.tan(),
+                Func::Exp => ad.exp(),
+                Func::Ln => ad.ln(),
+                Func::Abs => ad * sign(ad.re),
+                Func::Sign => Dual64::new(sign(ad.re), 0.0),
+            }
+        }
+        Node::Undefined => Dual64::from(f64::NAN),
+    }
+}
+
+/// Whether `f` is finite, moderate and well conditioned at `x`.
+fn well_conditioned(f: &dyn Fn(&[f64; 3]) -> f64, x: &[f64; 3]) -> bool {
+    let v = f(x);
+    if !v.is_finite() || v.abs() > 1e8 {
+        return false;
+    }
+    for (k, d) in [(1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+        let y = [
+            x[0] * (1.0 + 1e-9 * k),
+            x[1] * (1.0 + 1e-9 * d),
+            x[2] * (1.0 - 1e-9 * k),
+        ];
+        let w = f(&y);
+        if !w.is_finite() || (w - v).abs() > 1e-5 * v.abs().max(1.0) {
+            return false;
+        }
+    }
+    true
+}
+
+fn point() -> impl Strategy<Value = [f64; 3]> {
+    [-2.5f64..2.5, -2.5f64..2.5, -2.5f64..2.5]
+}
+
+static TAPE_CASES: AtomicUsize = AtomicUsize::new(0);
+static TAPE_COMPARED: AtomicUsize = AtomicUsize::new(0);
+static DIFF_CASES: AtomicUsize = AtomicUsize::new(0);
+static DIFF_COMPARED: AtomicUsize = AtomicUsize::new(0);
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn tape_equals_tree_evaluation(
+        asts in prop::collection::vec(ast(), 1..5),
+        pts in prop::collection::vec(point(), 4),
+    ) {
+        let mut c = Context::new();
+        let inputs: Vec<ExprId> = VARS.iter().map(|v| c.symbol(v)).collect();
+        let outs: Vec<ExprId> = asts.iter().map(|a| build(&mut c, a)).collect();
+        let outs: Vec<ExprId> = outs.into_iter().filter(|&o| !c.contains_undefined(o)).collect();
+        let tape = Tape::compile(&c, &inputs, &outs).unwrap();
+        let mut work = tape.work_buffer();
+        let mut got = vec![0.0; outs.len()];
+        TAPE_CASES.fetch_add(1, Ordering::Relaxed);
+        for p in &pts {
+            tape.eval(p, &mut work, &mut got);
+            for (j, &o) in outs.iter().enumerate() {
+                if !well_conditioned(&|x| ref_eval(&c, o, x).0, p) {
+                    continue;
+                }
+                let (want, mag) = ref_eval(&c, o, p);
+                let tol = 1e-9 * want.abs().max(mag).max(1.0);
+                prop_assert!((got[j] - want).abs() <= tol,
+                    "output {j} at {p:?}: tape {} vs reference {want} (mag {mag})", got[j]);
+                let names = |s: hamel_sym::SymbolId| {
+                    VARS.iter().position(|v| *v == c.symbol_name(s)).map(|i| p[i])
+                };
+                let ev = c.eval(o, &names).unwrap();
+                prop_assert!((ev - want).abs() <= tol, "Context::eval {ev} vs reference {want}");
+                TAPE_COMPARED.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    }
+
+    #[test]
+    fn derivatives_equal_dual_numbers(
+        a in ast(),
+        pts in prop::collection::vec(point(), 3),
+    ) {
+        let mut c = Context::new();
+        let inputs: Vec<ExprId> = VARS.iter().map(|v| c.symbol(v)).collect();
+        let e = build(&mut c, &a);
+        prop_assume!(!c.contains_undefined(e));
+        // the Jacobian row is just another output list
+        let grad: Vec<ExprId> = inputs.iter().map(|&v| c.diff(e, v)).collect();
+        let grad: Vec<Option<ExprId>> = grad
+            .into_iter()
+            .map(|g| (!c.contains_undefined(g)).then_some(g))
+            .collect();
+        let outs: Vec<ExprId> = grad.iter().flatten().copied().collect();
+        let tape = Tape::compile(&c, &inputs, &outs).unwrap();
+        DIFF_CASES.fetch_add(1, Ordering::Relaxed);
+        for p in &pts {
+            let got = tape.eval_to_vec(p);
+            let mut j = 0;
+            for (k, g) in grad.iter().enumerate() {
+                let Some(g) = g else { continue };
+                let gv = got[j];
+                j += 1;
+                let dk = |x: &[f64; 3]| dual_eval(&c, e, x, k).eps;
+                if !well_conditioned(&|x| ref_eval(&c, e, x).0, p) || !well_conditioned(&dk, p) {
+                    continue;
+                }
+                let want = dual_eval(&c, e, p, k).eps;
+                let (_, mag) = ref_eval(&c, *g, p);
+                let tol = 1e-8 * want.abs().max(mag).max(1.0);
+                prop_assert!((gv - want).abs() <= tol,
+                    "d/d{} at {p:?}: symbolic {gv} vs dual {want}", VARS[k]);
+                DIFF_COMPARED.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    }
+}
+
+/// The filters above must leave most points in: otherwise the properties test little.
+#[test]
+fn most_random_points_are_compared() {
+    tape_equals_tree_evaluation();
+    derivatives_equal_dual_numbers();
+    let (tc, tp) = (
+        TAPE_CASES.load(Ordering::Relaxed),
+        TAPE_COMPARED.load(Ordering::Relaxed),
+    );
+    let (dc, dp) = (
+        DIFF_CASES.load(Ordering::Relaxed),
+        DIFF_COMPARED.load(Ordering::Relaxed),
+    );
+    eprintln!("tape: {tp} comparisons in {tc} cases; derivatives: {dp} in {dc}");
+    // per case: about 2.5 outputs x 4 points for the tape, 3 x 3 for the gradient
+    assert!(tp >= 3 * tc, "only {tp} comparisons in {tc} tape cases");
+    assert!(dp >= 2 * dc, "only {dp} comparisons in {dc} derivative cases");
+}
