@@ -1,6 +1,7 @@
 //! Boltzmann–Hamel: Lagrange's equations in quasi-coordinates.
 //!
-//! The user names quasi-velocities `u` as linear functions of the coordinate rates,
+//! The user names quasi-velocities `u` as linear functions of the coordinate rates (a rate may
+//! be its own quasi-velocity: `"eta1'" = "eta1'"` keeps a modal coordinate as it is),
 //! `u = A(q, t) q'` (body-axis `u v w p q r` for an aircraft: `[u v w] = L_bi [x' y' z']` and
 //! the Euler-rate kinematics for `[p q r]`). With `G = A⁻¹` (so `q' = G u`) and the kinetic
 //! energy in quasi-velocities `T*(q, u, t) = T(q, G u, t)`, the equations of motion are
@@ -111,6 +112,13 @@ fn coordinate_rates(ctx: &mut Context, q: &[ExprId]) -> Vec<ExprId> {
         .collect()
 }
 
+fn is_rate_of(ctx: &Context, coords: &[ExprId], s: SymbolId) -> bool {
+    match ctx.symbol_info(s).kind {
+        SymbolKind::Coordinate { base, order: 1 } => coords.contains(&ctx.symbol_info(base).expr()),
+        _ => false,
+    }
+}
+
 fn kind_of_use(ctx: &Context, coords: &[ExprId], s: SymbolId) -> Option<&'static str> {
     let info = ctx.symbol_info(s);
     match info.kind {
@@ -168,6 +176,11 @@ pub fn quasi_velocities(
         }
         if let Some(e) = ctx.lookup(name) {
             let s = ctx.symbol_id(e).expect("lookup gives a symbol");
+            // a coordinate rate may serve as its own quasi-velocity (`"eta1'" = "eta1'"`)
+            if defs[names.len()].1 == e && is_rate_of(ctx, coords, s) {
+                names.push(name.clone());
+                continue;
+            }
             let what = kind_of_use(ctx, coords, s);
             let collides = match what {
                 Some("parameter") => used_syms.contains(&s),
@@ -209,7 +222,14 @@ pub fn quasi_velocities(
         }
         Err(MatrixError::NotSquare { .. }) => unreachable!("A is square by construction"),
     };
-    let speeds = names.iter().map(|nm| ctx.coordinate(nm)).collect();
+    let speeds = names
+        .iter()
+        .zip(defs)
+        .map(|(nm, (_, def))| match ctx.lookup(nm) {
+            Some(e) if e == *def && ctx.symbol_id(e).is_some_and(|s| is_rate_of(ctx, coords, s)) => e,
+            _ => ctx.coordinate(nm),
+        })
+        .collect();
     Ok(QuasiVelocities {
         names,
         speeds,
