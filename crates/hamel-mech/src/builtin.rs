@@ -1,0 +1,60 @@
+//! Built-in models (TOML files in `crates/hamel-mech/models/`, compiled in).
+
+use crate::model::{MechError, Model};
+
+/// A built-in model: its name and TOML text.
+#[derive(Clone, Copy, Debug)]
+pub struct Builtin {
+    pub name: &'static str,
+    pub toml: &'static str,
+}
+
+/// Every built-in model.
+pub const BUILTINS: &[Builtin] = &[
+    Builtin {
+        name: "sprung-pendulum",
+        toml: include_str!("../models/sprung-pendulum.toml"),
+    },
+    Builtin {
+        name: "double-pendulum",
+        toml: include_str!("../models/double-pendulum.toml"),
+    },
+    Builtin {
+        name: "spring-chain",
+        toml: include_str!("../models/spring-chain.toml"),
+    },
+    Builtin {
+        name: "rotating-particle",
+        toml: include_str!("../models/rotating-particle.toml"),
+    },
+];
+
+/// The built-in model of that name.
+pub fn builtin(name: &str) -> Option<Result<Model, MechError>> {
+    BUILTINS
+        .iter()
+        .find(|b| b.name == name)
+        .map(|b| Model::from_toml(b.toml, b.name))
+}
+
+/// A built-in model by name, else a TOML file by path.
+pub fn load(name_or_path: &str) -> Result<Model, MechError> {
+    if let Some(m) = builtin(name_or_path) {
+        return m;
+    }
+    let p = std::path::Path::new(name_or_path);
+    if !p.exists() {
+        return Err(MechError::Model(crate::model::ModelProblems {
+            model: name_or_path.to_string(),
+            problems: vec![crate::model::Problem {
+                line: None,
+                key: "(model)".into(),
+                message: format!(
+                    "no built-in model of that name and no such file (built-in: {})",
+                    BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
+                ),
+            }],
+        }));
+    }
+    Model::from_path(p)
+}
