@@ -157,15 +157,15 @@ pub(crate) fn build_chart<'a, DB: DrawingBackend>(
         .y_labels(7)
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
-        .axis_style(AXIS_GREY.stroke_width(1))
+        .axis_style(AXIS_GREY.stroke_width(thin(style)))
         .light_line_style(TRANSPARENT);
     if style.grid {
-        mesh.bold_line_style(GRID_GREY.stroke_width(1));
+        mesh.bold_line_style(GRID_GREY.stroke_width(thin(style)));
     } else {
         mesh.disable_mesh();
     }
     mesh.draw()?;
-    frame(&chart, area)?;
+    frame(&chart, area, style)?;
     Ok(chart)
 }
 
@@ -186,10 +186,16 @@ pub(crate) fn plot_rect<DB: DrawingBackend>(
 pub(crate) fn frame<DB: DrawingBackend>(
     chart: &Chart<'_, DB>,
     area: &DrawingArea<DB, Shift>,
+    style: &PlotStyle,
 ) -> Result<(), DrawError> {
     let (a, b) = plot_rect(chart, area);
-    area.draw(&Rectangle::new([a, b], AXIS_GREY.stroke_width(1)))?;
+    area.draw(&Rectangle::new([a, b], AXIS_GREY.stroke_width(thin(style))))?;
     Ok(())
+}
+
+/// Width of thin lines (axes, frames, grid, reference lines): half the curve width.
+pub(crate) fn thin(style: &PlotStyle) -> u32 {
+    style.line_width.div_ceil(2).max(1)
 }
 
 /// The finite runs of a sequence of points: lines are broken at non-finite samples.
@@ -237,14 +243,15 @@ pub(crate) fn draw_curve<DB: DrawingBackend>(
 /// Draw a horizontal reference line across the chart.
 pub(crate) fn draw_hline<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
+    style: &PlotStyle,
     y: f64,
 ) -> Result<(), DrawError> {
     let xr = chart.x_range();
     chart.draw_series(DashedLineSeries::new(
         [(xr.start, y), (xr.end, y)],
-        6,
-        4,
-        REFERENCE_GREY.stroke_width(1),
+        6 * thin(style) as i32,
+        4 * thin(style) as i32,
+        REFERENCE_GREY.stroke_width(thin(style)),
     ))?;
     Ok(())
 }
@@ -252,14 +259,15 @@ pub(crate) fn draw_hline<DB: DrawingBackend>(
 /// Draw a vertical reference line across the chart.
 pub(crate) fn draw_vline<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
+    style: &PlotStyle,
     x: f64,
 ) -> Result<(), DrawError> {
     let yr = chart.y_range();
     chart.draw_series(DashedLineSeries::new(
         [(x, yr.start), (x, yr.end)],
-        6,
-        4,
-        REFERENCE_GREY.stroke_width(1),
+        6 * thin(style) as i32,
+        4 * thin(style) as i32,
+        REFERENCE_GREY.stroke_width(thin(style)),
     ))?;
     Ok(())
 }
@@ -355,7 +363,7 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
                         (x0 + sample_w / 2 - h, yc - h),
                         (x0 + sample_w / 2 + h, yc + h),
                     ],
-                    AXIS_GREY.stroke_width(1),
+                    AXIS_GREY.stroke_width(thin(style)),
                 ))?;
             }
         }

@@ -178,8 +178,9 @@ pub fn plot_time_history(
     style: &PlotStyle,
 ) -> Result<(), PlotError> {
     let panels: Vec<LinePanel<'_>> = panels.iter().map(TimePanel::to_line_panel).collect();
-    let fig = LinesFigure::new(title, &panels, style, 0.0)?;
-    render(path.as_ref(), &fig)
+    render(path.as_ref(), style, |st| {
+        LinesFigure::new(title, &panels, st, 0.0)
+    })
 }
 
 /// Plot x–y curves with legends: one panel per [`LinePanel`] (e.g. frequency and damping
@@ -190,8 +191,9 @@ pub fn plot_lines(
     panels: &[LinePanel<'_>],
     style: &PlotStyle,
 ) -> Result<(), PlotError> {
-    let fig = LinesFigure::new(title, panels, style, 0.02)?;
-    render(path.as_ref(), &fig)
+    render(path.as_ref(), style, |st| {
+        LinesFigure::new(title, panels, st, 0.02)
+    })
 }
 
 /// Check one curve: lengths agree, not empty, some finite point.
@@ -396,10 +398,10 @@ impl Figure for LinesFigure<'_, '_> {
                 s,
             )?;
             for &y in &p.panel.reference_y {
-                draw::draw_hline(&mut chart, y)?;
+                draw::draw_hline(&mut chart, s, y)?;
             }
             for &x in &p.panel.reference_x {
-                draw::draw_vline(&mut chart, x)?;
+                draw::draw_vline(&mut chart, s, x)?;
             }
             for (i, c) in p.panel.curves.iter().enumerate() {
                 let key = if c.name.is_empty() {

@@ -90,8 +90,7 @@ pub fn plot_stability_chart(
     chart: &StabilityChart<'_>,
     style: &PlotStyle,
 ) -> Result<(), PlotError> {
-    let fig = MapFigure::new(title, chart, style)?;
-    render(path.as_ref(), &fig)
+    render(path.as_ref(), style, |st| MapFigure::new(title, chart, st))
 }
 
 /// Cell edges from strictly increasing centres: midpoints, ends extended by half a cell.
@@ -285,7 +284,7 @@ pub(crate) fn draw_colour_bar<DB: DrawingBackend>(
         .y_label_formatter(&fmt)
         .label_style(tick.clone())
         .set_all_tick_mark_size((0.3 * fs) as u32)
-        .axis_style(draw::AXIS_GREY.stroke_width(1))
+        .axis_style(draw::AXIS_GREY.stroke_width(draw::thin(style)))
         .draw()?;
     // The label, reading upwards, right of the widest tick label.
     let ((_, y0), (x1, y1)) = draw::plot_rect(&chart, area);
@@ -310,7 +309,7 @@ pub(crate) fn draw_colour_bar<DB: DrawingBackend>(
         let c = colour_at(v0 + 0.5 * step).rgb();
         Rectangle::new([(0.0, v0), (1.0, v0 + step)], c.filled())
     }))?;
-    draw::frame(&chart, area)?;
+    draw::frame(&chart, area, style)?;
     let ((x0, y0), (_, y1)) = draw::plot_rect(&chart, area);
     let f = draw::font(0.85 * fs);
     // Ends: `ends.1` at the top (high values), `ends.0` at the bottom.
@@ -381,7 +380,7 @@ impl Figure for MapFigure<'_, '_> {
             draw::draw_curve(&mut chart, &pts, overlay(i), curve.kind, &thick)?;
         }
         // Re-frame the plotting area over the cells.
-        draw::frame(&chart, &main)?;
+        draw::frame(&chart, &main, s)?;
         let ((_, py0), (_, py1)) = draw::plot_rect(&chart, &main);
         let top = py0.max(0) as u32;
         let bottom = bh.saturating_sub(py1.max(0) as u32 + 1);

@@ -244,25 +244,83 @@ pub(crate) trait Figure {
     ) -> Result<(), draw::DrawError>;
 }
 
-/// Render `fig` to `path` (PNG or SVG by extension), atomically.
-pub(crate) fn render(path: &Path, fig: &impl Figure) -> Result<(), PlotError> {
+/// PNG supersampling factor: drawn at this multiple of the size, then averaged down, so
+/// lines and text are anti-aliased.
+const SUPERSAMPLE: u32 = 2;
+
+impl PlotStyle {
+    fn scaled(&self, k: u32) -> Self {
+        Self {
+            panel_width: self.panel_width * k,
+            panel_height: self.panel_height * k,
+            font_size: self.font_size * k as f64,
+            line_width: self.line_width * k,
+            marker_size: self.marker_size * k,
+            ..self.clone()
+        }
+    }
+}
+
+/// Average `k`×`k` blocks of an RGB buffer of size `(w k)`×`(h k)`.
+fn downsample(big: &[u8], (w, h): (u32, u32), k: u32) -> Vec<u8> {
+    let (w, h, k) = (w as usize, h as usize, k as usize);
+    let bw = w * k;
+    let mut out = vec![0u8; w * h * 3];
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..3 {
+                let mut sum = 0u32;
+                for dy in 0..k {
+                    let row = (y * k + dy) * bw;
+                    for dx in 0..k {
+                        sum += big[(row + x * k + dx) * 3 + c] as u32;
+                    }
+                }
+                out[(y * w + x) * 3 + c] = ((sum + (k * k / 2) as u32) / (k * k) as u32) as u8;
+            }
+        }
+    }
+    out
+}
+
+/// Build a figure for `style` with `build` and render it to `path` (PNG or SVG by
+/// extension), atomically. PNGs are drawn at [`SUPERSAMPLE`] times the size and averaged
+/// down.
+pub(crate) fn render<F: Figure>(
+    path: &Path,
+    style: &PlotStyle,
+    build: impl Fn(&PlotStyle) -> Result<F, PlotError>,
+) -> Result<(), PlotError> {
     use plotters::prelude::*;
     let format = format_of(path)?;
     fonts()?;
-    let size = fig.size();
     let draw_err = |message: String| PlotError::Draw {
         path: path.to_path_buf(),
         message,
     };
     match format {
         Format::Png => {
+            let k = SUPERSAMPLE;
+            let fig = build(&style.scaled(k))?;
+            let (bw, bh) = fig.size();
+            let size = (bw / k, bh / k);
+            let mut big = vec![255u8; (size.0 * k * size.1 * k * 3) as usize];
+            {
+                let root = BitMapBackend::with_buffer(&mut big, (size.0 * k, size.1 * k))
+                    .into_drawing_area();
+                root.fill(&WHITE).map_err(|e| draw_err(e.to_string()))?;
+                fig.draw(&root).map_err(|e| draw_err(e.0))?;
+                root.present().map_err(|e| draw_err(e.to_string()))?;
+            }
+            let small = downsample(&big, size, k);
             let tmp = crate::results::temp_sibling(path);
             let result = (|| {
-                let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-                root.fill(&WHITE).map_err(|e| e.to_string())?;
-                fig.draw(&root).map_err(|e| e.0)?;
-                root.present().map_err(|e| e.to_string())?;
-                drop(root);
+                let mut backend = BitMapBackend::new(&tmp, size);
+                backend
+                    .blit_bitmap((0, 0), size, &small)
+                    .map_err(|e| e.to_string())?;
+                backend.present().map_err(|e| e.to_string())?;
+                drop(backend);
                 std::fs::rename(&tmp, path).map_err(|e| format!("rename into place: {e}"))
             })();
             if result.is_err() {
@@ -271,6 +329,8 @@ pub(crate) fn render(path: &Path, fig: &impl Figure) -> Result<(), PlotError> {
             result.map_err(draw_err)
         }
         Format::Svg => {
+            let fig = build(style)?;
+            let size = fig.size();
             let mut text = String::new();
             {
                 let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
@@ -372,6 +432,31 @@ mod tests {
             w_short > 0 && w_long > 5 * w_short && h > 10,
             "{w_short} {w_long} {h}"
         );
+
+        // The font really rasterises glyphs (no system font is involved): text paints pixels.
+        use plotters::prelude::*;
+        let (w, h) = (200u32, 40u32);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.draw_text("Re(λ) [1/s]", &draw::font(20.0), (5, 10))
+                .unwrap();
+            root.present().unwrap();
+        }
+        let dark = buf.chunks(3).filter(|p| p[0] < 128).count();
+        assert!(dark > 100, "only {dark} dark pixels: text was not rendered");
+    }
+
+    #[test]
+    fn downsample_averages_blocks() {
+        // 4x2 RGB image -> 2x1 with k = 2.
+        let mut big = vec![0u8; 4 * 2 * 3];
+        for (i, px) in big.chunks_mut(3).enumerate() {
+            px.copy_from_slice(&[(i * 10) as u8, 100, 255]);
+        }
+        let small = downsample(&big, (2, 1), 2);
+        // Block 0: pixels 0, 1, 4, 5 -> mean red 25; block 1: 2, 3, 6, 7 -> 45.
+        assert_eq!(small, vec![25, 100, 255, 45, 100, 255]);
     }
 
     #[test]

@@ -90,8 +90,9 @@ pub fn plot_root_locus(
     locus: &RootLocus<'_>,
     style: &PlotStyle,
 ) -> Result<(), PlotError> {
-    let fig = LocusFigure::new(title, locus, style)?;
-    render(path.as_ref(), &fig)
+    render(path.as_ref(), style, |st| {
+        LocusFigure::new(title, locus, st)
+    })
 }
 
 struct LocusFigure<'l, 'a> {
@@ -228,7 +229,7 @@ impl Figure for LocusFigure<'_, '_> {
                 let yr = self.yr;
                 chart.draw_series(LineSeries::new(
                     [(0.0, yr.0), (0.0, yr.1)],
-                    draw::REFERENCE_GREY.stroke_width(1),
+                    draw::REFERENCE_GREY.stroke_width(draw::thin(s)),
                 ))?;
             }
             StabilityBoundary::UnitCircle => {
@@ -238,12 +239,12 @@ impl Figure for LocusFigure<'_, '_> {
                 });
                 chart.draw_series(LineSeries::new(
                     circle,
-                    draw::REFERENCE_GREY.stroke_width(1),
+                    draw::REFERENCE_GREY.stroke_width(draw::thin(s)),
                 ))?;
             }
             StabilityBoundary::None => {}
         }
-        draw::draw_hline(&mut chart, 0.0)?;
+        draw::draw_hline(&mut chart, s, 0.0)?;
         let finite: Vec<&RootLocusPoint> = l
             .points
             .iter()
@@ -264,7 +265,7 @@ impl Figure for LocusFigure<'_, '_> {
                 pts.sort_by(|a, b| a.parameter.total_cmp(&b.parameter));
                 let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.real, p.imag)).collect();
                 let thin = PlotStyle {
-                    line_width: 1,
+                    line_width: draw::thin(s),
                     ..s.clone()
                 };
                 draw::draw_curve(&mut chart, &line, palette(m), LineKind::Solid, &thin)?;
