@@ -1,0 +1,271 @@
+//! One-line identity tests of the calculus and simplification passes (`sym!`, see
+//! `hamel_sym::testing`). `=>` checks equality by the canonical normal form of the difference,
+//! `=>>` checks the exact canonical form an operation returns. Expected results are the
+//! textbook derivatives and identities (worked by hand).
+
+use hamel_sym::sym;
+
+// ----- derivatives of every function ---------------------------------------------------------
+
+#[test]
+fn derivatives_of_functions() {
+    sym!("d(sin(x), x)" =>> "cos(x)");
+    sym!("d(cos(x), x)" =>> "-sin(x)");
+    sym!("d(tan(x), x)" =>> "1/cos(x)^2");
+    sym!("d(tan(x), x)" => "1 + tan(x)^2");
+    sym!("d(exp(x), x)" =>> "exp(x)");
+    sym!("d(ln(x), x)" =>> "1/x");
+    sym!("d(abs(x), x)" =>> "sign(x)");
+    sym!("d(sign(x), x)" =>> "0");
+    sym!("d(sqrt(x), x)" =>> "1/(2*sqrt(x))");
+    sym!("d(x^n, x)" =>> "n*x^(n-1)");
+    sym!("d(a^x, x)" =>> "a^x*ln(a)");
+    sym!("d(x^x, x)" => "x^x*(ln(x) + 1)");
+    sym!("d(x^3, x)" =>> "3*x^2");
+    sym!("d(1/x, x)" =>> "-1/x^2");
+    sym!("d(5, x)" =>> "0");
+    sym!("d(y, x)" =>> "0");
+    sym!("d(x, x)" =>> "1");
+}
+
+#[test]
+fn chain_product_quotient_rules() {
+    sym!("d(sin(x)^2, x)" => "2*sin(x)*cos(x)");
+    sym!("d(sin(x)^2, x)" =>> "2*sin(x)*cos(x)");
+    sym!("d(sin(x^2), x)" =>> "2*x*cos(x^2)");
+    sym!("d(exp(sin(x)), x)" =>> "cos(x)*exp(sin(x))");
+    sym!("d(ln(cos(x)), x)" => "-tan(x)");
+    sym!("d(sqrt(1 + x^2), x)" => "x/sqrt(1 + x^2)");
+    sym!("d(x*sin(x), x)" =>> "sin(x) + x*cos(x)");
+    sym!("d(x*y*z, y)" =>> "x*z");
+    sym!("d(sin(x)/x, x)" => "cos(x)/x - sin(x)/x^2");
+    sym!("d((x + 1)/(x - 1), x)" => "-2/(x - 1)^2");
+    sym!("d(abs(sin(x)), x)" =>> "sign(sin(x))*cos(x)");
+    sym!("d(x^4, x, 2)" =>> "12*x^2");
+    sym!("d(sin(x), x, 4)" =>> "sin(x)");
+    sym!("d(d(x^2*y^3, x), y)" =>> "6*x*y^2");
+    sym!("d(d(x^2*y^3, y), x)" =>> "6*x*y^2");
+}
+
+#[test]
+fn derivative_with_respect_to_subexpressions() {
+    sym!("d(sin(theta)^3 + cos(theta), sin(theta))" =>> "3*sin(theta)^2");
+    sym!("d(1/2*m*r'^2 + 1/2*m*r^2*theta'^2, r')" =>> "m*r'");
+    sym!("d(1/2*m*r'^2 + 1/2*m*r^2*theta'^2, theta')" =>> "m*r^2*theta'");
+    sym!("d(1/2*m*r'^2 + 1/2*m*r^2*theta'^2, r)" =>> "m*r*theta'^2");
+}
+
+// ----- time derivatives ------------------------------------------------------------------------
+
+#[test]
+fn time_derivatives_of_coordinates() {
+    sym!("dt(1/2*m*(r'^2 + r^2*theta'^2))" => "m*r'*r'' + m*r*r'*theta'^2 + m*r^2*theta'*theta''");
+    sym!("expand(dt(1/2*m*(r'^2 + r^2*theta'^2)))" =>> "m*r'*r'' + m*r*r'*theta'^2 + m*r^2*theta'*theta''");
+    sym!(coords "x"; "dt(x^2)" =>> "2*x*x'");
+    sym!(coords "x"; "dt(x')" =>> "x''");
+    sym!(coords "theta"; "dt(sin(theta))" =>> "cos(theta)*theta'");
+    sym!(coords "theta"; "dt(dt(sin(theta)))" => "cos(theta)*theta'' - sin(theta)*theta'^2");
+    sym!("dt(t^2)" =>> "2*t");
+    sym!(coords "x"; "dt(x*cos(Omega*t))" => "x'*cos(Omega*t) - Omega*x*sin(Omega*t)");
+    sym!("dt(m*g*l)" =>> "0");
+    sym!(coords "x"; "dt(exp(-c*t)*x)" => "exp(-c*t)*(x' - c*x)");
+}
+
+#[test]
+fn lagrange_equation_of_a_pendulum() {
+    // T = 1/2 m l^2 theta'^2, V = -m g l cos(theta): d/dt dL/dtheta' - dL/dtheta
+    sym!(coords "theta"; "dt(d(1/2*m*l^2*theta'^2 + m*g*l*cos(theta), theta'))" =>> "m*l^2*theta''");
+    sym!(coords "theta"; "d(1/2*m*l^2*theta'^2 + m*g*l*cos(theta), theta)" =>> "-m*g*l*sin(theta)");
+}
+
+// ----- trigonometric identities -----------------------------------------------------------------
+
+#[test]
+fn trigonometric_identities() {
+    sym!("sin(x)^2 + cos(x)^2" => "1");
+    sym!("simplify(sin(x)^2 + cos(x)^2)" =>> "1");
+    sym!("simplify(sin(a)^4 - cos(a)^4)" =>> "2*sin(a)^2 - 1");
+    sym!("sin(a)^4 - cos(a)^4" => "1 - 2*cos(a)^2");
+    sym!("1 + tan(x)^2" => "1/cos(x)^2");
+    sym!("tan(x)*cos(x)" => "sin(x)");
+    sym!("simplify(sin(x)/cos(x))" =>> "tan(x)");
+    sym!("(sin(x) + cos(x))^2" => "1 + 2*sin(x)*cos(x)");
+    sym!("sin(x)^6 + cos(x)^6" => "1 - 3*sin(x)^2*cos(x)^2");
+    sym!("simplify(m*l^2*sin(theta)^2*phi'^2 + m*l^2*cos(theta)^2*phi'^2)" =>> "m*l^2*phi'^2");
+    sym!("simplify(sqrt(sin(x)^2 + cos(x)^2))" =>> "1");
+    sym!("simplify(exp(sin(y)^2 + cos(y)^2))" =>> "exp(1)");
+    sym!("cos(-x) - cos(x)" =>> "0");
+    sym!("sin(-x) + sin(x)" =>> "0");
+}
+
+#[test]
+fn not_equal_is_detected() {
+    let r = std::panic::catch_unwind(|| sym!("sin(x)^2" => "cos(x)^2"));
+    assert!(r.is_err());
+    let r = std::panic::catch_unwind(|| sym!("(x + 1)^2" => "x^2 + 1"));
+    assert!(r.is_err());
+    let r = std::panic::catch_unwind(|| sym!("expand((x + 1)^2)" =>> "(x + 1)^2"));
+    assert!(r.is_err());
+}
+
+// ----- expansion --------------------------------------------------------------------------------
+
+#[test]
+fn expansion() {
+    sym!("expand((x + 1)^2)" =>> "x^2 + 2*x + 1");
+    sym!("expand((x + y)^3)" =>> "x^3 + 3*x^2*y + 3*x*y^2 + y^3");
+    sym!("expand((a + b)*(c + d))" =>> "a*c + a*d + b*c + b*d");
+    sym!("expand((x - y)*(x + y))" =>> "x^2 - y^2");
+    sym!("expand(sin((x + 1)^2))" =>> "sin(x^2 + 2*x + 1)");
+    sym!("expand((a + b)^2/(c + d))" =>> "a^2/(c + d) + 2*a*b/(c + d) + b^2/(c + d)");
+    sym!("expand(x*(1 + x*(1 + x)))" =>> "x + x^2 + x^3");
+    sym!("expand(((a + b)*c)^2)" =>> "a^2*c^2 + 2*a*b*c^2 + b^2*c^2");
+    sym!("expand((x + 1)^2 - x^2 - 2*x)" =>> "1");
+    sym!("expand(2*(x + y)*z)" =>> "2*x*z + 2*y*z");
+    sym!("expand(sqrt((x + 1)^2))" =>> "sqrt(x^2 + 2*x + 1)");
+}
+
+// ----- rational functions -----------------------------------------------------------------------
+
+#[test]
+fn rational_functions() {
+    sym!("1/x + 1/y" => "(x + y)/(x*y)");
+    sym!("together(1/x + 1/y)" =>> "(x + y)/(x*y)");
+    sym!("a/(x + 1) + b/(x + 1)" => "(a + b)/(x + 1)");
+    sym!("simplify(a/(x + 1) + b/(x + 1))" =>> "(a + b)/(x + 1)");
+    sym!("simplify(x/(x + 1) + 1/(x + 1))" =>> "1");
+    sym!("1/(x - 1) - 1/(x + 1)" => "2/(x^2 - 1)");
+    sym!("sin(x)/cos(x) - tan(x)" => "0");
+    sym!("1/(1 + 1/x)" => "x/(x + 1)");
+}
+
+// ----- substitution -----------------------------------------------------------------------------
+
+#[test]
+fn substitution() {
+    sym!("subs(x + y + z, x + y = u)" =>> "u + z");
+    sym!("subs(2*x + 2*y + z, x + y = u)" =>> "2*u + z");
+    sym!("subs(m^2*l^3*g, m*l = a)" =>> "a^2*l*g");
+    sym!("subs(x^5, x^2 = y)" =>> "y^2*x");
+    sym!("subs(x - y, x = y, y = x)" =>> "y - x");
+    sym!("subs(sin(theta)^2 + cos(theta), sin(theta) = s, cos(theta) = c)" =>> "s^2 + c");
+    sym!("subs(sin(x)^2, x = 0)" =>> "0");
+    sym!("subs(cos(x + y), x = -y)" =>> "1");
+}
+
+// ----- coefficients and collection on a sprung pendulum ------------------------------------------
+
+/// Radial equation of a spring pendulum (mass m on a spring of stiffness k, rest length L,
+/// damper c, polar coordinates r, theta from the downward vertical):
+/// `m r'' - m r theta'^2 + c r' + k (r - L) - m g cos(theta) = 0`.
+const RADIAL: &str = "m*r'' - m*r*theta'^2 + c*r' + k*(r - L) - m*g*cos(theta)";
+
+fn with(op: &str, args: &str) -> String {
+    format!("{op}({RADIAL}, {args})")
+}
+
+#[test]
+fn mass_damping_stiffness_of_a_sprung_pendulum() {
+    use hamel_sym::testing::check;
+    check("", &with("coeff", "r'', 1"), "m", true);
+    check("", &with("coeff", "r', 1"), "c", true);
+    check("", &with("coeff", "r, 1"), "k - m*theta'^2", true);
+    check(
+        "",
+        &with("coeff", "r, 0"),
+        "m*r'' + c*r' - k*L - m*g*cos(theta)",
+        true,
+    );
+    check("", &with("coeff", "theta', 2"), "-m*r", true);
+    check("", &with("coeff", "cos(theta), 1"), "-m*g", true);
+    check("", &with("coeff", "r'', 2"), "0", true);
+    check("", &with("collect", "r"), RADIAL, false);
+    check(
+        "",
+        &with("collect", "r"),
+        "(k - m*theta'^2)*r + m*r'' + c*r' - k*L - m*g*cos(theta)",
+        true,
+    );
+}
+
+#[test]
+fn coefficient_and_collect() {
+    sym!("coeff((x + 1)^3, x, 2)" =>> "3");
+    sym!("coeff(a*x^2 + b*x + c, x, 0)" =>> "c");
+    sym!("coeff(a*sin(t)^2 + b*sin(t), sin(t), 2)" =>> "a");
+    sym!("coeff(k*x - m*Omega^2*x + m*x'', x, 1)" =>> "k - m*Omega^2");
+    sym!("collect(a*x + b*x + a*y, x)" =>> "(a + b)*x + a*y");
+    sym!("collect(a*x^2 + b*x^2 + c*x*y + d*x*y, x, y)" =>> "(a + b)*x^2 + (c + d)*x*y");
+    sym!("collect(a*x*sin(p)^2 + a*x*cos(p)^2, x)" =>> "a*x");
+    sym!("simplify(k*x - m*Omega^2*x + m*x'')" =>> "(k - m*Omega^2)*x + m*x''");
+}
+
+// ----- rotation matrices ------------------------------------------------------------------------
+
+#[test]
+fn rotation_matrix_321_is_orthogonal_with_unit_determinant() {
+    use hamel_sym::{parse, Context};
+    let mut c = Context::new();
+    // 3-2-1 (yaw psi, pitch theta, roll phi) direction cosine matrix (Stevens & Lewis, eq. 1.3-20)
+    let src = [
+        ["cos(theta)*cos(psi)", "cos(theta)*sin(psi)", "-sin(theta)"],
+        [
+            "sin(phi)*sin(theta)*cos(psi) - cos(phi)*sin(psi)",
+            "sin(phi)*sin(theta)*sin(psi) + cos(phi)*cos(psi)",
+            "sin(phi)*cos(theta)",
+        ],
+        [
+            "cos(phi)*sin(theta)*cos(psi) + sin(phi)*sin(psi)",
+            "cos(phi)*sin(theta)*sin(psi) - sin(phi)*cos(psi)",
+            "cos(phi)*cos(theta)",
+        ],
+    ];
+    let r: Vec<Vec<_>> = src
+        .iter()
+        .map(|row| row.iter().map(|s| parse(&mut c, s).unwrap()).collect())
+        .collect();
+    // R^T R = I
+    for i in 0..3 {
+        for j in 0..3 {
+            let terms: Vec<_> = (0..3).map(|k| c.mul(r[k][i], r[k][j])).collect();
+            let s = c.add_many(terms);
+            let want = if i == j { 1 } else { 0 };
+            let w = c.int(want);
+            assert!(c.equivalent(s, w), "(R^T R)[{i}][{j}]");
+            assert_eq!(c.simplify(s), w);
+        }
+    }
+    // det R = 1 by cofactor expansion
+    let m = |c: &mut hamel_sym::Context, a, b, d, e| {
+        let x = c.mul(a, e);
+        let y = c.mul(b, d);
+        c.sub(x, y)
+    };
+    let c0 = m(&mut c, r[1][1], r[1][2], r[2][1], r[2][2]);
+    let c1 = m(&mut c, r[1][0], r[1][2], r[2][0], r[2][2]);
+    let c2 = m(&mut c, r[1][0], r[1][1], r[2][0], r[2][1]);
+    let t0 = c.mul(r[0][0], c0);
+    let t1 = c.mul(r[0][1], c1);
+    let t2 = c.mul(r[0][2], c2);
+    let d = c.sub(t0, t1);
+    let d = c.add(d, t2);
+    assert_eq!(c.simplify(d), hamel_sym::Context::ONE);
+    assert_eq!(c.trig_normal(d), hamel_sym::Context::ONE);
+}
+
+// ----- Taylor expansion / linearisation ----------------------------------------------------------
+
+#[test]
+fn taylor_and_linearisation() {
+    sym!("taylor(sin(x), x = 0, 5)" =>> "x - x^3/6 + x^5/120");
+    sym!("taylor(cos(x), x = 0, 4)" =>> "1 - x^2/2 + x^4/24");
+    sym!("taylor(exp(x), x = 0, 3)" =>> "1 + x + x^2/2 + x^3/6");
+    sym!("taylor(1/(1 - x), x = 0, 3)" =>> "1 + x + x^2 + x^3");
+    sym!("taylor(x*y, x = 1, y = 2, 1)" => "2 + 2*(x - 1) + (y - 2)");
+    sym!("taylor(x*y, x = 1, y = 2, 2)" => "x*y");
+    sym!("taylor(sin(x)*cos(y), x = 0, y = 0, 3)" => "x - x^3/6 - x*y^2/2");
+    // pendulum linearised about the hanging equilibrium, and about any angle a
+    sym!("taylor(m*l^2*theta'' + m*g*l*sin(theta), theta = 0, theta'' = 0, 1)" =>> "m*l^2*theta'' + m*g*l*theta");
+    sym!("taylor(m*g*l*sin(theta), theta = a, 1)" => "m*g*l*sin(a) + m*g*l*cos(a)*(theta - a)");
+    sym!("taylor(ln(x), x = 1, 2)" =>> "(x - 1) - (x - 1)^2/2");
+}
