@@ -8,9 +8,9 @@
 //!
 //! ```text
 //! expr    := term (('+' | '-') term)*
-//! term    := unary (('*' | '/') unary)*
-//! unary   := ('+' | '-')* power              -x^2 = -(x^2)
-//! power   := primary (('^' | '**') unary)?   x^y^z = x^(y^z), x^-2 allowed
+//! term    := ('+' | '-')* factor (('*' | '/') factor)*    -a*b = -(a*b)
+//! factor  := ('+' | '-')* power              -x^2 = -(x^2)
+//! power   := primary (('^' | '**') factor)?  x^y^z = x^(y^z), x^-2 allowed
 //! primary := number | name | name '(' expr (',' expr)* ')' | '(' expr ')'
 //! ```
 //!
@@ -411,8 +411,11 @@ impl<'a> Parser<'a, '_> {
         })
     }
 
+    /// A product. A leading sign applies to the whole product (`-a*b = -(a*b)`): the same
+    /// value as `(-a)*b`, and the canonical form the printer's `-(x + y)/x` stands for.
     fn term(&mut self) -> R<ExprId> {
-        let first = self.unary()?;
+        let neg = self.signs()?;
+        let first = self.power()?;
         let mut factors: Vec<ExprId> = Vec::new();
         loop {
             let div = match self.tok.kind {
@@ -438,14 +441,16 @@ impl<'a> Parser<'a, '_> {
                 factors.push(f);
             }
         }
-        Ok(if factors.is_empty() {
+        let prod = if factors.is_empty() {
             first
         } else {
             self.ctx.mul_many(factors)
-        })
+        };
+        Ok(if neg { self.ctx.neg(prod) } else { prod })
     }
 
-    fn unary(&mut self) -> R<ExprId> {
+    /// Leading `+` / `-` signs (a loop, not nesting): whether they negate.
+    fn signs(&mut self) -> R<bool> {
         let mut neg = false;
         loop {
             match self.tok.kind {
@@ -455,6 +460,11 @@ impl<'a> Parser<'a, '_> {
             }
             self.advance()?;
         }
+        Ok(neg)
+    }
+
+    fn unary(&mut self) -> R<ExprId> {
+        let neg = self.signs()?;
         let p = self.power()?;
         Ok(if neg { self.ctx.neg(p) } else { p })
     }

@@ -1,7 +1,11 @@
 //! Parser and printer tests: worked examples, every error case, limits, round trips.
 
+mod common;
+
 use hamel_sym::parse::{parse, parse_with, ParseError, ParseOptions};
+use hamel_sym::print::{to_latex, to_text};
 use hamel_sym::{Context, ExprId, Number, SymbolKind};
+use proptest::prelude::*;
 
 fn p(c: &mut Context, s: &str) -> ExprId {
     parse(c, s).unwrap_or_else(|e| panic!("parse of {s:?} failed: {e}"))
@@ -345,4 +349,218 @@ fn a_million_term_sum_parses_quickly() {
     let mut c = Context::new();
     let e = p(&mut c, &s);
     assert_eq!(c.terms(e).len(), n);
+}
+
+// ----- printers ------------------------------------------------------------------------------
+
+/// Text of `src` after parsing, and a check that it reads back to the same expression.
+fn text_of(c: &mut Context, src: &str) -> String {
+    let e = p(c, src);
+    let t = to_text(c, e);
+    assert_eq!(
+        parse(c, &t),
+        Ok(e),
+        "{src:?} printed as {t:?} does not read back"
+    );
+    t
+}
+
+#[test]
+fn text_is_readable_and_reads_back() {
+    let mut c = Context::new();
+    for (src, want) in [
+        ("1/2*m*(r'^2 + r^2*theta'^2)", "m*(r^2*theta'^2 + r'^2)/2"),
+        ("x + -1*y", "x - y"),
+        ("-y + x", "x - y"),
+        ("x^-2*y", "y/x^2"),
+        ("m*g/l", "g*m/l"),
+        ("x^(1/2)", "sqrt(x)"),
+        ("x^(-1/2)", "1/sqrt(x)"),
+        ("x^(3/2)", "x^(3/2)"),
+        ("1/(x + y)/z", "1/(z*(x + y))"),
+        ("1/(2*(x - 1))", "1/(2*x - 2)"),
+        ("1/2/(x - 1)", "1/(x - 1)/2"),
+        ("3*x/4", "3*x/4"),
+        ("-x/2", "-x/2"),
+        ("(x + 1)^2", "(x + 1)^2"),
+        ("x^y^z", "x^y^z"),
+        ("(x^y)^z", "(x^y)^z"),
+        ("x^(1/y)", "x^(1/y)"),
+        ("x^(-y)", "1/x^y"),
+        ("(-x)^(1/3)", "(-x)^(1/3)"),
+        ("2^x*3", "3*2^x"),
+        ("sqrt(2)*x", "sqrt(2)*x"),
+        ("1 + x + x^2", "x^2 + x + 1"),
+        ("exp(-x)*sin(omega*t)", "exp(-x)*sin(omega*t)"),
+        ("0.1*x", "x/10"),
+        ("float(0.1)*x - float(2.5)", "float(0.1)*x - float(2.5)"),
+        ("float(-1.0)*x", "-float(1.0)*x"),
+        ("1e-60*x", "float(1e-60)*x"),
+        ("x''''^2", "x''''^2"),
+        ("abs(x)*sign(y)", "abs(x)*sign(y)"),
+        ("ln(x) + log(y)", "ln(x) + ln(y)"),
+    ] {
+        assert_eq!(text_of(&mut c, src), want, "{src}");
+    }
+}
+
+#[test]
+fn text_order_does_not_depend_on_creation_order() {
+    let src = "k_alpha*alpha^2/2 - m*g*l*cos(theta) + q'^2*m_w + sin(theta)*x_1 + 3";
+    let mut a = Context::new();
+    let ea = p(&mut a, src);
+    // create the symbols in reverse order first
+    let mut b = Context::new();
+    for s in [
+        "x_1", "theta", "m_w", "q'", "l", "g", "m", "alpha", "k_alpha",
+    ] {
+        b.symbol(s);
+    }
+    let eb = p(&mut b, src);
+    assert_eq!(to_text(&a, ea), to_text(&b, eb));
+    assert_eq!(to_latex(&a, ea), to_latex(&b, eb));
+    assert_eq!(
+        to_text(&a, ea),
+        "alpha^2*k_alpha/2 + m_w*q'^2 - g*l*m*cos(theta) + x_1*sin(theta) + 3"
+    );
+}
+
+#[test]
+fn extreme_numbers_read_back() {
+    let mut c = Context::new();
+    let x = c.symbol("x");
+    for n in [
+        Number::int(i128::MAX),
+        Number::int(i128::MIN + 1),
+        Number::rational(1, i128::MAX).unwrap(),
+        Number::rational(i128::MAX, 7).unwrap(),
+        Number::float(f64::MAX),
+        Number::float(f64::MIN_POSITIVE),
+        Number::float(5e-324),
+        Number::float(-0.1),
+        Number::float(f64::INFINITY),
+        Number::float(f64::NEG_INFINITY),
+    ] {
+        let k = c.number(n);
+        let kx = c.mul(k, x);
+        for e in [k, kx] {
+            let t = to_text(&c, e);
+            assert_eq!(parse(&mut c, &t), Ok(e), "{n:?}: {t}");
+        }
+    }
+}
+
+#[test]
+fn latex_of_mechanics_expressions() {
+    let mut c = Context::new();
+    let cases = [
+        (
+            "1/2*m*(r'^2 + r^2*theta'^2)",
+            r"\frac{m \left(r^{2} \dot{\theta}^{2} + \dot{r}^{2}\right)}{2}",
+        ),
+        (
+            "m*l^2*theta'' + m*g*l*sin(theta)",
+            r"l^{2} m \ddot{\theta} + g l m \sin\left(\theta\right)",
+        ),
+        (
+            "k_alpha*alpha + m_w*x_1''' - Omega^2*x''''",
+            r"-\Omega^{2} x^{(4)} + \alpha k_{\alpha} + m_{w} \dddot{x}_{1}",
+        ),
+        (
+            "sqrt(g/l)*cos(omega*t)^2",
+            r"\cos^{2}\left(\omega t\right) \sqrt{\frac{g}{l}}",
+        ),
+        ("exp(-zeta*omega_n*t)", r"e^{-\omega_{n} t \zeta}"),
+        ("2*3^x - 1/sqrt(x)", r"2 \cdot 3^{x} - \frac{1}{\sqrt{x}}"),
+        ("(x + y)/(2*z)", r"\frac{x + y}{2 z}"),
+        ("float(2.5e-7)*E_mod", r"2.5 \cdot 10^{-7} E_{\mathrm{mod}}"),
+        ("abs(v)*v*rho/2", r"\frac{\rho v \left|v\right|}{2}"),
+        ("(-x)^(1/3) + x^(2/3)", r"x^{\frac{2}{3}} + \sqrt[3]{-x}"),
+        ("x''''^2", r"\left(x^{(4)}\right)^{2}"),
+        ("Alpha + pi", r"A + \pi"),
+    ];
+    for (src, want) in cases {
+        let e = p(&mut c, src);
+        assert_eq!(to_latex(&c, e), want, "{src}");
+    }
+    let e = p(&mut c, "x - y");
+    assert_eq!(format!("{}", c.display(e)), "x - y");
+    assert_eq!(format!("{}", c.display_latex(e)), "x - y");
+}
+
+#[test]
+fn deep_trees_built_by_the_api_print_without_overflow() {
+    let mut c = Context::new();
+    let x = c.symbol("x");
+    let mut e = x;
+    for i in 0..10_000 {
+        e = match i % 3 {
+            0 => c.sin(e),
+            1 => {
+                let k = c.int(i as i64);
+                c.add(e, k)
+            }
+            _ => c.pow(e, x),
+        };
+    }
+    let t = to_text(&c, e);
+    let l = to_latex(&c, e);
+    assert!(t.len() > 30_000 && l.len() > t.len());
+    // the default parser limit rejects it; a raised limit reads it back
+    assert!(parse(&mut c, &t).is_err());
+    let opts = ParseOptions { max_depth: 30_000 };
+    assert_eq!(parse_with(&mut c, &t, &opts), Ok(e));
+}
+
+#[test]
+fn a_big_sum_prints_and_reads_back() {
+    let mut c = Context::new();
+    let terms: Vec<ExprId> = (0..100_000)
+        .map(|i| {
+            let s = c.symbol(&format!("a_{i}"));
+            let k = c.int(i % 7 - 3);
+            c.mul(k, s)
+        })
+        .collect();
+    let e = c.add_many(terms);
+    let t = to_text(&c, e);
+    assert_eq!(parse(&mut c, &t), Ok(e));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn text_round_trips(a in common::ast()) {
+        let mut c = common::context();
+        let e = a.build(&mut c);
+        prop_assume!(e != Context::UNDEFINED);
+        let t = to_text(&c, e);
+        let back = parse(&mut c, &t);
+        prop_assert_eq!(back.clone(), Ok(e), "{:?} printed as {:?} read back as {:?}", a, t, back.map(|b| to_text(&c, b)));
+        // LaTeX prints too (no panic, non-empty)
+        prop_assert!(!to_latex(&c, e).is_empty());
+    }
+
+    #[test]
+    fn printing_is_independent_of_creation_order(a in common::ast()) {
+        let mut c1 = common::context();
+        let e1 = a.build(&mut c1);
+        let mut c2 = common::context();
+        // put other nodes into the arena first so the ids differ
+        let junk = common::Ast::Add(vec![common::Ast::Sym(2), common::Ast::Sym(0), common::Ast::Int(5)]);
+        let j = junk.build(&mut c2);
+        let _ = c2.sin(j);
+        let e2 = a.build(&mut c2);
+        prop_assert_eq!(to_text(&c1, e1), to_text(&c2, e2));
+    }
+
+    #[test]
+    fn parser_never_panics_on_junk(s in "[-+*/^()xy0-9.e', sinqt]{0,40}") {
+        let mut c = Context::new();
+        if let Ok(e) = parse(&mut c, &s) {
+            let t = to_text(&c, e);
+            prop_assert_eq!(parse(&mut c, &t), Ok(e), "{:?} -> {:?}", s, t);
+        }
+    }
 }
