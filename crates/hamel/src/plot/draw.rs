@@ -113,29 +113,34 @@ fn trim_zeros(s: &str) -> &str {
     }
 }
 
-/// Build a Cartesian chart with labelled axes, ticks and a light grid.
+/// Width (px) of the widest y tick label for range `yr`.
+pub(crate) fn y_tick_label_width(yr: (f64, f64), style: &PlotStyle) -> u32 {
+    let fmt = tick_formatter(yr);
+    (0..=10)
+        .map(|i| {
+            let v = yr.0 + (yr.1 - yr.0) * i as f64 / 10.0;
+            text_width(&fmt(&v), 0.85 * style.font_size)
+        })
+        .max()
+        .unwrap_or(0)
+}
+
+/// Build a Cartesian chart with labelled axes, ticks and a light grid; `y_label_w` fixes the
+/// room for y tick labels (to align stacked panels), `None` measures it.
 pub(crate) fn build_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     title: &str,
     x_axis: &Axis,
     y_axis: &Axis,
-    xr: (f64, f64),
-    yr: (f64, f64),
+    (xr, yr): ((f64, f64), (f64, f64)),
+    y_label_w: Option<u32>,
     style: &PlotStyle,
 ) -> Result<Chart<'a, DB>, DrawError> {
     let fs = style.font_size;
     let tick = font(0.85 * fs);
     let y_fmt = tick_formatter(yr);
     let x_fmt = tick_formatter(xr);
-    // Room for the y tick labels: measure the widest of a few candidate labels.
-    let mut y_label_w = 0u32;
-    for i in 0..=10 {
-        let v = yr.0 + (yr.1 - yr.0) * i as f64 / 10.0;
-        let (w, _) = area
-            .estimate_text_size(&y_fmt(&v), &tick)
-            .unwrap_or((40, 0));
-        y_label_w = y_label_w.max(w);
-    }
+    let y_label_w = y_label_w.unwrap_or_else(|| y_tick_label_width(yr, style));
     let mut builder = ChartBuilder::on(area);
     builder
         .margin_top((0.6 * fs) as u32)

@@ -380,7 +380,13 @@ impl Figure for LinesFigure<'_, '_> {
         let (bw, _) = body.dim_in_pixel();
         let (grid, legend_area) = body.split_horizontally(bw - self.shared_legend_width());
         let cells = grid.split_evenly((self.rows, self.cols));
-        for (p, cell) in self.panels.iter().zip(cells.iter()) {
+        // Panels in one column share the y tick label width, so their plot areas line up.
+        let mut y_label_w = vec![0u32; self.cols];
+        for (k, p) in self.panels.iter().enumerate() {
+            let w = draw::y_tick_label_width(p.yr, s);
+            y_label_w[k % self.cols] = y_label_w[k % self.cols].max(w);
+        }
+        for (k, (p, cell)) in self.panels.iter().zip(cells.iter()).enumerate() {
             let legend_w = if self.shared_legend {
                 0
             } else {
@@ -393,8 +399,8 @@ impl Figure for LinesFigure<'_, '_> {
                 &p.panel.title,
                 &p.panel.x_axis,
                 &p.panel.y_axis,
-                p.xr,
-                p.yr,
+                (p.xr, p.yr),
+                Some(y_label_w[k % self.cols]),
                 s,
             )?;
             for &y in &p.panel.reference_y {

@@ -348,8 +348,15 @@ impl Figure for MapFigure<'_, '_> {
             grid: false,
             ..s.clone()
         };
-        let mut chart =
-            draw::build_chart(&main, "", &c.x_axis, &c.y_axis, self.xr, self.yr, &plain)?;
+        let mut chart = draw::build_chart(
+            &main,
+            "",
+            &c.x_axis,
+            &c.y_axis,
+            (self.xr, self.yr),
+            None,
+            &plain,
+        )?;
         let nx = c.grid.x.len();
         let cells = (0..c.grid.y.len()).flat_map(|j| (0..nx).map(move |i| (i, j)));
         let colour = |v: f64| {

@@ -215,8 +215,15 @@ impl Figure for LocusFigure<'_, '_> {
         let body = draw::titled(root, &self.title, s)?;
         let (bw, bh) = body.dim_in_pixel();
         let (main, side) = body.split_horizontally(bw - self.side_width());
-        let mut chart =
-            draw::build_chart(&main, "", &l.real_axis, &l.imag_axis, self.xr, self.yr, s)?;
+        let mut chart = draw::build_chart(
+            &main,
+            "",
+            &l.real_axis,
+            &l.imag_axis,
+            (self.xr, self.yr),
+            None,
+            s,
+        )?;
         match l.boundary {
             StabilityBoundary::ImaginaryAxis => {
                 if self.xr.1 > 0.0 {
