@@ -1,0 +1,142 @@
+//! Flutter sweep of the 2-DOF quasi-steady typical section (peer-bench flutter.py, BASELINE.md §4):
+//! eigenvalues of the 4×4 state matrix at 10 000 airspeeds U = i·4/10000, i = 1..10000.
+//!
+//! Plain `main` printing a table: wall-clock median (min–max) of 7 runs after one warm-up,
+//! beside an in-process baseline (faer's general eigen, allocating per point, one thread) and
+//! the peer figures (numpy / scipy, same machine class, from BASELINE.md).
+//!
+//! Run: `cargo bench -p hamel-num --bench flutter_sweep`
+
+#[path = "../tests/lin_models/mod.rs"]
+mod lin_models;
+
+use faer::Par;
+use hamel_num::linalg::{eigenvalues, HessenbergQr};
+use hamel_num::linearize::LinearizeOptions;
+use hamel_num::modes::eigenvalue_order;
+use hamel_num::sweep::{eigenvalue_sweep, eigenvalue_sweep_of_matrix, modes_sweep, ModesSweepOptions, ParamRange};
+use lin_models::{Aero, TypicalSection};
+use rayon::prelude::*;
+use std::time::Instant;
+
+const N: usize = 10_000;
+const RUNS: usize = 7;
+
+/// Median, min, max wall time (ms) of `RUNS` runs after one warm-up; returns the last result too.
+fn time<T>(mut f: impl FnMut() -> T) -> (f64, f64, f64, T) {
+    let mut out = f();
+    let mut ts = Vec::with_capacity(RUNS);
+    for _ in 0..RUNS {
+        let t0 = Instant::now();
+        out = f();
+        ts.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    ts.sort_by(f64::total_cmp);
+    (ts[RUNS / 2], ts[0], ts[RUNS - 1], out)
+}
+
+/// First airspeed with max Re λ > 0, and the linear interpolation of max Re between brackets.
+fn flutter_point(us: &[f64], growth: &[f64]) -> (f64, f64) {
+    let i = growth.iter().position(|&g| g > 0.0).expect("flutter inside the sweep");
+    let (u0, u1, r0, r1) = (us[i - 1], us[i], growth[i - 1], growth[i]);
+    (us[i], u0 - r0 * (u1 - u0) / (r1 - r0))
+}
+
+fn main() {
+    let ts = TypicalSection::new(Aero::QuasiSteady);
+    let range = ParamRange::new(4.0 / N as f64, 4.0, N);
+    let us = range.values();
+    let threads = rayon::current_num_threads();
+    let mut rows: Vec<(String, f64, f64, f64, Option<(f64, f64)>)> = Vec::new();
+
+    // 1. library fast path: A(U) written by a closure, Hessenberg–QR per point, rayon
+    let (med, lo, hi, s) = time(|| {
+        eigenvalue_sweep_of_matrix("U", 4, &range, |u, a| ts.state_matrix(u, a), None).unwrap()
+    });
+    rows.push((
+        format!("hamel eigenvalue_sweep_of_matrix (HQR, rayon x{threads})"),
+        med,
+        lo,
+        hi,
+        Some(flutter_point(&us, &s.max_growth_rate)),
+    ));
+
+    // 2. through the Dynamics trait: central-difference A (8 rhs calls) + HQR, rayon
+    let (med, lo, hi, s) = time(|| {
+        eigenvalue_sweep(&ts, &[0.0; 4], &[0.0], "U", &range, &LinearizeOptions::default(), None).unwrap()
+    });
+    rows.push((
+        format!("hamel eigenvalue_sweep over Dynamics (FD A + HQR, rayon x{threads})"),
+        med,
+        lo,
+        hi,
+        Some(flutter_point(&us, &s.max_growth_rate)),
+    ));
+
+    // 3. HQR, single thread, one workspace
+    let (med, lo, hi, g) = time(|| {
+        let mut qr = HessenbergQr::new(4);
+        let (mut a, mut re, mut im) = ([0.0; 16], [0.0; 4], [0.0; 4]);
+        us.iter()
+            .map(|&u| {
+                ts.state_matrix(u, &mut a);
+                qr.eigenvalues(&a, &mut re, &mut im).unwrap();
+                re.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect::<Vec<f64>>()
+    });
+    rows.push(("hamel HessenbergQr loop (1 thread)".into(), med, lo, hi, Some(flutter_point(&us, &g))));
+
+    // 4. in-process baseline: faer general eigenvalues, allocating per point, 1 thread
+    let (med, lo, hi, g) = time(|| {
+        let mut a = [0.0; 16];
+        us.iter()
+            .map(|&u| {
+                ts.state_matrix(u, &mut a);
+                let mut l = eigenvalues(&a, 4, Par::Seq).unwrap();
+                l.sort_by(|x, y| eigenvalue_order(*x, *y));
+                l.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect::<Vec<f64>>()
+    });
+    rows.push(("baseline: faer evd_real per point, allocating (1 thread)".into(), med, lo, hi, Some(flutter_point(&us, &g))));
+
+    // 5. faer per point under rayon (Par::Seq inside)
+    let (med, lo, hi, g) = time(|| {
+        us.par_iter()
+            .map(|&u| {
+                let mut a = [0.0; 16];
+                ts.state_matrix(u, &mut a);
+                let l = eigenvalues(&a, 4, Par::Seq).unwrap();
+                l.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect::<Vec<f64>>()
+    });
+    rows.push((format!("faer evd_real per point (rayon x{threads})"), med, lo, hi, Some(flutter_point(&us, &g))));
+
+    // 6. full modes (faer eigenvectors) + MAC tracking, rayon
+    let (med, lo, hi, m) = time(|| {
+        modes_sweep(&ts, &[0.0; 4], &[0.0], "U", &range, &ModesSweepOptions::default(), None).unwrap()
+    });
+    let g: Vec<f64> = m.points.iter().map(|p| p.max_growth_rate).collect();
+    rows.push((format!("hamel modes_sweep (eigenvectors + tracking, rayon x{threads})"), med, lo, hi, Some(flutter_point(&us, &g))));
+
+    println!("Flutter sweep, 2-DOF quasi-steady typical section, {N} airspeeds, {RUNS} runs after 1 warm-up");
+    println!();
+    println!("| variant | wall median (min-max) ms | per speed us | flutter U first unstable | interpolated |");
+    println!("|---|---|---|---|---|");
+    for (name, med, lo, hi, fp) in &rows {
+        let (f1, f2) = fp.map(|(a, b)| (format!("{a:.4}"), format!("{b:.4}"))).unwrap_or_default();
+        println!(
+            "| {name} | {med:.2} ({lo:.2}-{hi:.2}) | {:.3} | {f1} | {f2} |",
+            med * 1e3 / N as f64
+        );
+    }
+    for (name, med) in [
+        ("peer: batched_numpy (np.linalg.eig on a (10000,4,4) stack), BASELINE.md", 41.21),
+        ("peer: loop_numpy (np.linalg.eig per speed), BASELINE.md", 202.44),
+        ("peer: loop_scipy (scipy.linalg.eig per speed), BASELINE.md", 362.47),
+    ] {
+        println!("| {name} | {med:.2} | {:.3} | 0.9380 | 0.9376 |", med * 1e3 / N as f64);
+    }
+}
