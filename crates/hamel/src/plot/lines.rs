@@ -550,6 +550,33 @@ mod tests {
     }
 
     #[test]
+    fn plots_go_into_an_output_dir_and_appear_on_finish() {
+        use crate::results::OutputDir;
+        let root = temp_dir("plot-outdir");
+        let final_path = root.join("run");
+        let out = OutputDir::create(&final_path, false).unwrap();
+        let t = [0.0, 1.0, 2.0];
+        let y = [0.0, 1.0, 0.0];
+        let panel = TimePanel::new("", &t, Axis::new("h", "m")).signal("h", &y);
+        for name in ["plots/h.png", "plots/h.svg"] {
+            let p = out.file_path(name).unwrap();
+            plot_time_history(
+                &p,
+                "plunge",
+                std::slice::from_ref(&panel),
+                &PlotStyle::default(),
+            )
+            .unwrap();
+        }
+        assert!(!final_path.exists());
+        let done = out.finish().unwrap();
+        check_png(&done.join("plots/h.png"), 5_000);
+        check_svg(&done.join("plots/h.svg"), &["plunge", "h [m]", "t [s]"]);
+        no_leftover_temp_files(&done.join("plots"));
+        cleanup(&root);
+    }
+
+    #[test]
     fn bad_line_data_are_errors_naming_the_series() {
         let dir = temp_dir("plot-bad");
         let p = dir.join("x.png");

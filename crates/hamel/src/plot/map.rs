@@ -358,7 +358,6 @@ impl Figure for MapFigure<'_, '_> {
             &plain,
         )?;
         let nx = c.grid.x.len();
-        let cells = (0..c.grid.y.len()).flat_map(|j| (0..nx).map(move |i| (i, j)));
         let colour = |v: f64| {
             if v.is_finite() {
                 diverging((v - c.neutral) / self.limit)
@@ -366,13 +365,25 @@ impl Figure for MapFigure<'_, '_> {
                 MISSING
             }
         };
-        chart.draw_series(cells.map(|(i, j)| {
-            let v = c.grid.values[j * nx + i];
-            Rectangle::new(
-                [(self.xe[i], self.ye[j]), (self.xe[i + 1], self.ye[j + 1])],
-                colour(v).rgb().filled(),
-            )
-        }))?;
+        // Runs of equal colour along a row become one rectangle (smaller SVG files).
+        let mut rects = Vec::new();
+        for j in 0..c.grid.y.len() {
+            let row = &c.grid.values[j * nx..(j + 1) * nx];
+            let mut start = 0;
+            while start < nx {
+                let col = colour(row[start]);
+                let mut end = start + 1;
+                while end < nx && colour(row[end]) == col {
+                    end += 1;
+                }
+                rects.push(Rectangle::new(
+                    [(self.xe[start], self.ye[j]), (self.xe[end], self.ye[j + 1])],
+                    col.rgb().filled(),
+                ));
+                start = end;
+            }
+        }
+        chart.draw_series(rects)?;
         for (i, curve) in c.curves.iter().enumerate() {
             let pts: Vec<(f64, f64)> = curve
                 .x
