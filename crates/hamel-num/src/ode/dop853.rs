@@ -77,17 +77,18 @@ impl Dop853Stepper {
     fn stage<R: OdeRhs>(&mut self, rhs: &mut R, s: usize, t: f64, x: &[f64], h: f64) {
         let n = self.n;
         let (done, rest) = self.k.split_at_mut(s * n);
-        for i in 0..n {
-            let mut acc = 0.0;
-            for j in 0..s {
-                let a = A[s][j];
-                if a != 0.0 {
-                    acc += a * done[j * n + i];
+        let y = &mut self.y[..n];
+        y.copy_from_slice(&x[..n]);
+        for j in 0..s {
+            let a = A[s][j];
+            if a != 0.0 {
+                let ha = h * a;
+                for (yi, kj) in y.iter_mut().zip(&done[j * n..(j + 1) * n]) {
+                    *yi += ha * kj;
                 }
             }
-            self.y[i] = x[i] + h * acc;
         }
-        rhs.eval(t + C[s] * h, &self.y, &mut rest[..n]);
+        rhs.eval(t + C[s] * h, y, &mut rest[..n]);
     }
 }
 
@@ -101,15 +102,15 @@ impl Dop853Stepper {
         for s in 1..12 {
             self.stage(rhs, s, t, x, h);
         }
-        for i in 0..n {
-            let mut acc = 0.0;
-            for j in 0..12 {
-                let b = B[j];
-                if b != 0.0 {
-                    acc += b * self.k[j * n + i];
+        x_new.copy_from_slice(x);
+        for j in 0..12 {
+            let b = B[j];
+            if b != 0.0 {
+                let hb = h * b;
+                for (xi, kj) in x_new.iter_mut().zip(&self.k[j * n..(j + 1) * n]) {
+                    *xi += hb * kj;
                 }
             }
-            x_new[i] = x[i] + h * acc;
         }
         rhs.eval(t + h, x_new, f_new);
         self.k[12 * n..13 * n].copy_from_slice(f_new);
