@@ -286,3 +286,66 @@ fn generated_rust_compiles_and_agrees_with_the_tape() {
     assert!(compared > 50);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[path = "../benches/flex_model.rs"]
+mod flex_model;
+
+/// The benchmark's checked-in generated code is what `rust_source` gives today.
+#[test]
+fn generated_benchmark_code_is_current() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("benches")
+        .join("generated")
+        .join("flex_kinetic.rs");
+    let fresh = flex_model::generated_source();
+    if std::env::var_os("HAMEL_BLESS").is_some() {
+        std::fs::write(&path, &fresh).unwrap();
+        return;
+    }
+    let stored = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        stored == fresh,
+        "{} is stale (the model, the compiler or diff changed): regenerate with \
+         HAMEL_BLESS=1 cargo test -p hamel-sym --test compile generated_benchmark_code",
+        path.display()
+    );
+}
+
+/// The symbolic kinetic energy (through `dt`, `diff` and the tape) equals the hand-written
+/// one, an independent formulation (body rates from the Euler rates, w x r).
+#[test]
+fn flex_kinetic_energy_tape_equals_hand_written() {
+    use flex_model::*;
+    fn check<const N: usize>() {
+        let mut c = Context::new();
+        let m = FlexModel::build(&mut c, N);
+        let p = m.momenta(&mut c, m.t);
+        let inputs = m.inputs();
+        let tt = Tape::compile(&c, &inputs, &[m.t]).unwrap();
+        let tp = Tape::compile(&c, &inputs, &p).unwrap();
+        let d = FlexData::<N>::new();
+        for seed in 1..6 {
+            let x = sample_inputs(N, seed);
+            let t_hand = kinetic_energy_by_hand(&d, &x);
+            let t_tape = tt.eval_to_vec(&x)[0];
+            assert!(
+                (t_hand - t_tape).abs() <= 1e-11 * t_hand.abs(),
+                "N={N}: T tape {t_tape} vs hand {t_hand}"
+            );
+            let mut ph = vec![0.0; 6 + N];
+            momenta_by_hand(&d, &x, &mut ph);
+            let pt = tp.eval_to_vec(&x);
+            let scale = ph.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (k, (a, b)) in ph.iter().zip(&pt).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-11 * scale,
+                    "N={N} dT/dq'_{k}: tape {b} vs hand {a}"
+                );
+            }
+        }
+    }
+    check::<1>();
+    check::<2>();
+    check::<4>();
+    check::<8>();
+}
