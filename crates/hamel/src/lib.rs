@@ -9,3 +9,5 @@
 pub mod plot;
 pub mod progress;
 pub mod results;
+pub mod period;
+pub mod system;

@@ -1,0 +1,622 @@
+//! Compiled equations of motion: [`EquationsOfMotion`] → flat tapes → [`Dynamics`].
+//!
+//! The state is `x = [q, u]` (free coordinates, then speeds); the right-hand side is
+//! `q' = G(q) u` (the kinematics) and `u' = M(q, t)⁻¹ f(q, u, t)`. Parameters are passed in
+//! the order of [`CompiledSystem::param_names`]. Exact state Jacobians come from symbolic
+//! derivatives compiled into a second tape:
+//! `∂u'/∂x_k = M⁻¹ (∂f/∂x_k − (∂M/∂x_k) u')`.
+//!
+//! A singular mass matrix at a state makes the derivative non-finite (NaN): the integrators
+//! report the time and the state, and [`CompiledSystem::check_mass_matrix`] names the
+//! coordinate beforehand.
+
+use hamel_mech::EquationsOfMotion;
+use hamel_num::{Dynamics, Jacobian};
+use hamel_sym::compile::{CompileError, Tape};
+use hamel_sym::{Context, ExprId};
+use std::cell::RefCell;
+
+/// Why equations of motion could not be compiled or evaluated.
+#[derive(Debug, thiserror::Error)]
+pub enum SystemError {
+    #[error("cannot compile the equations of motion of `{model}`: {source}")]
+    Compile {
+        model: String,
+        #[source]
+        source: CompileError,
+    },
+    #[error("the mass matrix of `{model}` is singular at the initial state: coordinate `{coordinate}` has no inertia there (pivot {pivot:e})")]
+    SingularMass {
+        model: String,
+        coordinate: String,
+        pivot: f64,
+    },
+}
+
+/// Equations of motion compiled for numeric work.
+#[derive(Clone, Debug)]
+pub struct CompiledSystem {
+    name: String,
+    n: usize,
+    coordinate_names: Vec<String>,
+    speed_names: Vec<String>,
+    param_names: Vec<String>,
+    /// inputs `[t, q, u, p]`, outputs `[M (n×n row-major), f (n), q' (n)]`
+    rhs: Tape,
+    /// inputs `[t, q, u, p]`, outputs `[∂f/∂x (n×2n), ∂M/∂x_k for k < 2n (2n·n×n), ∂q'/∂x (n×2n)]`
+    jac: Option<Tape>,
+    /// inputs `[t, q, u, u', p]`, outputs the constraint forces of prescribed coordinates
+    constraints: Option<Tape>,
+    constraint_names: Vec<String>,
+}
+
+struct Scratch {
+    inputs: Vec<f64>,
+    work: Vec<f64>,
+    out: Vec<f64>,
+    lu: Vec<f64>,
+    piv: Vec<usize>,
+    tmp: Vec<f64>,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = const { RefCell::new(Scratch {
+        inputs: Vec::new(),
+        work: Vec::new(),
+        out: Vec::new(),
+        lu: Vec::new(),
+        piv: Vec::new(),
+        tmp: Vec::new(),
+    }) };
+}
+
+fn ensure(v: &mut Vec<f64>, n: usize) {
+    if v.len() < n {
+        v.resize(n, 0.0);
+    }
+}
+
+/// LU factorisation with partial pivoting in place (`a` is `n × n` row-major). Returns the
+/// index of the first column without a usable pivot and its magnitude, if any.
+fn lu_factor(a: &mut [f64], piv: &mut [usize], n: usize) -> Result<(), (usize, f64)> {
+    let scale = a[..n * n]
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(1e-300);
+    for k in 0..n {
+        let mut p = k;
+        let mut best = a[k * n + k].abs();
+        for i in k + 1..n {
+            let v = a[i * n + k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if !(best > 1e-13 * scale) {
+            return Err((k, best));
+        }
+        piv[k] = p;
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        let d = a[k * n + k];
+        for i in k + 1..n {
+            let l = a[i * n + k] / d;
+            a[i * n + k] = l;
+            for j in k + 1..n {
+                a[i * n + j] -= l * a[k * n + j];
+            }
+        }
+    }
+    Ok(())
+}
+
+fn lu_solve(a: &[f64], piv: &[usize], n: usize, b: &mut [f64]) {
+    for k in 0..n {
+        b.swap(k, piv[k]);
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for j in 0..i {
+            s -= a[i * n + j] * b[j];
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in i + 1..n {
+            s -= a[i * n + j] * b[j];
+        }
+        b[i] = s / a[i * n + i];
+    }
+}
+
+impl CompiledSystem {
+    /// Compile `eom` (its expressions live in `ctx`). With `jacobian`, also compile exact
+    /// state-Jacobian tapes (symbolic derivatives; costs compile time, pays in Newton and
+    /// implicit integration).
+    pub fn new(
+        ctx: &mut Context,
+        eom: &EquationsOfMotion,
+        jacobian: bool,
+    ) -> Result<CompiledSystem, SystemError> {
+        let n = eom.ndof();
+        let name = eom.name.clone();
+        let err = |source| SystemError::Compile {
+            model: name.clone(),
+            source,
+        };
+        let mut inputs = vec![ctx.time()];
+        inputs.extend_from_slice(&eom.coordinates);
+        inputs.extend_from_slice(&eom.speeds);
+        inputs.extend_from_slice(&eom.parameters);
+        let mut outputs: Vec<ExprId> = Vec::with_capacity(n * n + 2 * n);
+        for row in &eom.mass_matrix {
+            outputs.extend_from_slice(row);
+        }
+        outputs.extend_from_slice(&eom.forcing);
+        outputs.extend_from_slice(&eom.kinematics);
+        let rhs = Tape::compile(ctx, &inputs, &outputs).map_err(err)?;
+
+        let jac = if jacobian {
+            let state: Vec<ExprId> = eom
+                .coordinates
+                .iter()
+                .chain(eom.speeds.iter())
+                .copied()
+                .collect();
+            let mut jout = Vec::with_capacity(2 * n * n * (n + 2));
+            for &fi in &eom.forcing {
+                for &xk in &state {
+                    jout.push(ctx.diff(fi, xk));
+                }
+            }
+            for &xk in &state {
+                for row in &eom.mass_matrix {
+                    for &mij in row {
+                        jout.push(ctx.diff(mij, xk));
+                    }
+                }
+            }
+            for &ki in &eom.kinematics {
+                for &xk in &state {
+                    jout.push(ctx.diff(ki, xk));
+                }
+            }
+            Some(Tape::compile(ctx, &inputs, &jout).map_err(err)?)
+        } else {
+            None
+        };
+
+        let (constraints, constraint_names) = if eom.constraint_forces.is_empty() {
+            (None, Vec::new())
+        } else {
+            let mut cin = vec![ctx.time()];
+            cin.extend_from_slice(&eom.coordinates);
+            cin.extend_from_slice(&eom.speeds);
+            for &u in &eom.speeds {
+                let s = ctx.symbol_id(u).expect("speed is a symbol");
+                cin.push(ctx.derivative_of_symbol(s, 1));
+            }
+            cin.extend_from_slice(&eom.parameters);
+            let cout: Vec<ExprId> = eom.constraint_forces.iter().map(|c| c.force).collect();
+            let names = eom
+                .constraint_forces
+                .iter()
+                .map(|c| {
+                    let s = ctx.symbol_id(c.coordinate).expect("coordinate is a symbol");
+                    format!("Q_{}", ctx.symbol_name(s))
+                })
+                .collect();
+            (Some(Tape::compile(ctx, &cin, &cout).map_err(err)?), names)
+        };
+
+        let names = |v: &[ExprId]| -> Vec<String> {
+            v.iter()
+                .map(|&e| {
+                    ctx.symbol_name(ctx.symbol_id(e).expect("symbol"))
+                        .to_string()
+                })
+                .collect()
+        };
+        Ok(CompiledSystem {
+            name: eom.name.clone(),
+            n,
+            coordinate_names: names(&eom.coordinates),
+            speed_names: names(&eom.speeds),
+            param_names: names(&eom.parameters),
+            rhs,
+            jac,
+            constraints,
+            constraint_names,
+        })
+    }
+
+    /// The model's display name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Degrees of freedom.
+    pub fn ndof(&self) -> usize {
+        self.n
+    }
+
+    /// Names of the free coordinates.
+    pub fn coordinate_names(&self) -> &[String] {
+        &self.coordinate_names
+    }
+
+    /// Names of the speeds (`r'` for ordinary coordinates, `u`, `p` … for quasi-velocities).
+    pub fn speed_names(&self) -> &[String] {
+        &self.speed_names
+    }
+
+    /// Names of the constraint forces of prescribed coordinates (`Q_theta`).
+    pub fn constraint_names(&self) -> &[String] {
+        &self.constraint_names
+    }
+
+    /// Whether exact Jacobians were compiled.
+    pub fn has_jacobian(&self) -> bool {
+        self.jac.is_some()
+    }
+
+    /// Operations per right-hand-side evaluation after CSE (mass matrix, forcing, kinematics).
+    pub fn op_count(&self) -> usize {
+        self.rhs.op_count()
+    }
+
+    fn fill_inputs(&self, inputs: &mut Vec<f64>, t: f64, x: &[f64], p: &[f64]) {
+        inputs.clear();
+        inputs.push(t);
+        inputs.extend_from_slice(x);
+        inputs.extend_from_slice(p);
+    }
+
+    /// Check that the mass matrix is regular at a state; names the coordinate without inertia.
+    pub fn check_mass_matrix(&self, t: f64, x: &[f64], p: &[f64]) -> Result<(), SystemError> {
+        let n = self.n;
+        let mut inputs = Vec::new();
+        self.fill_inputs(&mut inputs, t, x, p);
+        let mut work = self.rhs.work_buffer();
+        let mut out = vec![0.0; self.rhs.num_outputs()];
+        self.rhs.eval(&inputs, &mut work, &mut out);
+        let mut a = out[..n * n].to_vec();
+        let mut piv = vec![0; n];
+        // a zero row names its coordinate directly
+        for i in 0..n {
+            if a[i * n..(i + 1) * n].iter().all(|&v| v == 0.0) {
+                return Err(SystemError::SingularMass {
+                    model: self.name.clone(),
+                    coordinate: self.coordinate_names[i].clone(),
+                    pivot: 0.0,
+                });
+            }
+        }
+        lu_factor(&mut a, &mut piv, n).map_err(|(k, pivot)| SystemError::SingularMass {
+            model: self.name.clone(),
+            coordinate: self.coordinate_names[k].clone(),
+            pivot,
+        })
+    }
+
+    /// The generalised forces the prescribed coordinates need at a state (order of
+    /// [`CompiledSystem::constraint_names`]); empty when nothing is prescribed.
+    pub fn constraint_forces(&self, t: f64, x: &[f64], p: &[f64]) -> Vec<f64> {
+        let Some(tape) = &self.constraints else {
+            return Vec::new();
+        };
+        let dx = self.rhs(t, x, p);
+        let n = self.n;
+        let mut inputs = vec![t];
+        inputs.extend_from_slice(x);
+        inputs.extend_from_slice(&dx[n..]);
+        inputs.extend_from_slice(p);
+        tape.eval_to_vec(&inputs)
+    }
+}
+
+impl Dynamics for CompiledSystem {
+    fn nstates(&self) -> usize {
+        2 * self.n
+    }
+
+    fn nparams(&self) -> usize {
+        self.param_names.len()
+    }
+
+    fn rhs_into(&self, t: f64, x: &[f64], p: &[f64], dx: &mut [f64]) {
+        let n = self.n;
+        SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
+            self.fill_inputs(&mut s.inputs, t, x, p);
+            ensure(&mut s.work, self.rhs.work_len());
+            let nout = self.rhs.num_outputs();
+            ensure(&mut s.out, nout);
+            self.rhs
+                .eval(&s.inputs, &mut s.work[..], &mut s.out[..nout]);
+            ensure(&mut s.lu, n * n);
+            if s.piv.len() < n {
+                s.piv.resize(n, 0);
+            }
+            s.lu[..n * n].copy_from_slice(&s.out[..n * n]);
+            dx[..n].copy_from_slice(&s.out[n * n + n..n * n + 2 * n]);
+            let ud = &mut dx[n..2 * n];
+            ud.copy_from_slice(&s.out[n * n..n * n + n]);
+            match lu_factor(&mut s.lu[..n * n], &mut s.piv[..n], n) {
+                Ok(()) => lu_solve(&s.lu[..n * n], &s.piv[..n], n, ud),
+                Err(_) => ud.iter_mut().for_each(|v| *v = f64::NAN),
+            }
+        })
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        self.coordinate_names
+            .iter()
+            .chain(self.speed_names.iter())
+            .cloned()
+            .collect()
+    }
+
+    fn param_names(&self) -> Vec<String> {
+        self.param_names.clone()
+    }
+}
+
+impl Jacobian for CompiledSystem {
+    /// Exact Jacobian when compiled with `jacobian = true`; central differences otherwise.
+    fn jacobian_into(&self, t: f64, x: &[f64], p: &[f64], jac: &mut [f64]) {
+        let n = self.n;
+        let m = 2 * n;
+        let Some(jt) = &self.jac else {
+            let mut xp = x.to_vec();
+            let mut fp = vec![0.0; m];
+            let mut fm = vec![0.0; m];
+            for k in 0..m {
+                let h = 1e-6 * (1.0 + x[k].abs());
+                xp[k] = x[k] + h;
+                self.rhs_into(t, &xp, p, &mut fp);
+                xp[k] = x[k] - h;
+                self.rhs_into(t, &xp, p, &mut fm);
+                xp[k] = x[k];
+                for i in 0..m {
+                    jac[i * m + k] = (fp[i] - fm[i]) / (2.0 * h);
+                }
+            }
+            return;
+        };
+        let mut dx = vec![0.0; m];
+        self.rhs_into(t, x, p, &mut dx);
+        SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
+            self.fill_inputs(&mut s.inputs, t, x, p);
+            ensure(&mut s.work, jt.work_len().max(self.rhs.work_len()));
+            let nj = jt.num_outputs();
+            ensure(&mut s.tmp, nj);
+            jt.eval(&s.inputs, &mut s.work[..], &mut s.tmp[..nj]);
+            // mass matrix factorisation at this state
+            let nout = self.rhs.num_outputs();
+            ensure(&mut s.out, nout);
+            self.rhs
+                .eval(&s.inputs, &mut s.work[..], &mut s.out[..nout]);
+            ensure(&mut s.lu, n * n);
+            if s.piv.len() < n {
+                s.piv.resize(n, 0);
+            }
+            s.lu[..n * n].copy_from_slice(&s.out[..n * n]);
+            let singular = lu_factor(&mut s.lu[..n * n], &mut s.piv[..n], n).is_err();
+            let ud = &dx[n..];
+            let dfdx = &s.tmp[..n * m];
+            let dmdx = &s.tmp[n * m..n * m + m * n * n];
+            let dkdx = &s.tmp[n * m + m * n * n..];
+            // kinematic rows
+            for i in 0..n {
+                jac[i * m..(i + 1) * m].copy_from_slice(&dkdx[i * m..(i + 1) * m]);
+            }
+            // dynamic rows, one column at a time
+            let mut col = vec![0.0; n];
+            for k in 0..m {
+                for i in 0..n {
+                    let mut v = dfdx[i * m + k];
+                    let dm = &dmdx[k * n * n + i * n..k * n * n + (i + 1) * n];
+                    for j in 0..n {
+                        v -= dm[j] * ud[j];
+                    }
+                    col[i] = v;
+                }
+                if singular {
+                    col.iter_mut().for_each(|v| *v = f64::NAN);
+                } else {
+                    lu_solve(&s.lu[..n * n], &s.piv[..n], n, &mut col);
+                }
+                for i in 0..n {
+                    jac[(n + i) * m + k] = col[i];
+                }
+            }
+        })
+    }
+}
+
+/// Bind parameter values by name, strictly: every name in `names` must get a value from
+/// `overrides` or `defaults`, and every override must name a parameter. All problems are
+/// reported at once.
+pub fn bind_parameters(
+    names: &[String],
+    defaults: &dyn Fn(&str) -> Option<f64>,
+    overrides: &[(String, f64)],
+) -> Result<Vec<f64>, BindError> {
+    let mut unknown: Vec<String> = overrides
+        .iter()
+        .filter(|(k, _)| !names.iter().any(|n| n == k))
+        .map(|(k, _)| k.clone())
+        .collect();
+    unknown.dedup();
+    let mut missing = Vec::new();
+    let mut values = Vec::with_capacity(names.len());
+    for n in names {
+        let v = overrides
+            .iter()
+            .rev()
+            .find(|(k, _)| k == n)
+            .map(|(_, v)| *v)
+            .or_else(|| defaults(n));
+        match v {
+            Some(v) => values.push(v),
+            None => {
+                missing.push(n.clone());
+                values.push(f64::NAN);
+            }
+        }
+    }
+    if unknown.is_empty() && missing.is_empty() {
+        Ok(values)
+    } else {
+        Err(BindError {
+            unknown,
+            missing,
+            known: names.to_vec(),
+        })
+    }
+}
+
+/// Parameters that could not be bound.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}", describe_bind(.unknown, .missing, .known))]
+pub struct BindError {
+    pub unknown: Vec<String>,
+    pub missing: Vec<String>,
+    pub known: Vec<String>,
+}
+
+fn describe_bind(unknown: &[String], missing: &[String], known: &[String]) -> String {
+    let mut parts = Vec::new();
+    if !unknown.is_empty() {
+        parts.push(format!(
+            "unknown parameter{} {} (the model's parameters are: {})",
+            if unknown.len() > 1 { "s" } else { "" },
+            unknown
+                .iter()
+                .map(|s| format!("`{s}`"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            if known.is_empty() {
+                "none".to_string()
+            } else {
+                known.join(", ")
+            }
+        ));
+    }
+    if !missing.is_empty() {
+        parts.push(format!(
+            "no value for parameter{} {} (set with --set name=value)",
+            if missing.len() > 1 { "s" } else { "" },
+            missing
+                .iter()
+                .map(|s| format!("`{s}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    parts.join("; ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hamel_mech::Method;
+
+    /// A hand-built pendulum-on-a-spring system: T = ½ m (r'² + r² θ'²), V = ½ k (r − r0)².
+    fn spring_polar(ctx: &mut Context) -> EquationsOfMotion {
+        let r = ctx.coordinate("r");
+        let th = ctx.coordinate("theta");
+        let rd = ctx.symbol("r'");
+        let thd = ctx.symbol("theta'");
+        let m = ctx.symbol("m");
+        let k = ctx.symbol("k");
+        let r0 = ctx.symbol("r0");
+        let r2 = ctx.powi(r, 2);
+        let mr2 = ctx.mul(m, r2);
+        let thd2 = ctx.powi(thd, 2);
+        // f_r = m r θ'² − k (r − r0);  f_θ = −2 m r r' θ'
+        let a = ctx.mul_many([m, r, thd2]);
+        let dr = ctx.sub(r, r0);
+        let b = ctx.mul(k, dr);
+        let fr = ctx.sub(a, b);
+        let c = ctx.mul_many([Context::TWO, m, r, rd, thd]);
+        let fth = ctx.neg(c);
+        EquationsOfMotion {
+            name: "spring in polar coordinates".into(),
+            method: Method::Lagrange,
+            coordinates: vec![r, th],
+            speeds: vec![rd, thd],
+            mass_matrix: vec![vec![m, Context::ZERO], vec![Context::ZERO, mr2]],
+            forcing: vec![fr, fth],
+            kinematics: vec![rd, thd],
+            parameters: vec![k, m, r0],
+            constraint_forces: vec![],
+        }
+    }
+
+    #[test]
+    fn rhs_solves_the_mass_matrix() {
+        let mut ctx = Context::new();
+        let eom = spring_polar(&mut ctx);
+        let sys = CompiledSystem::new(&mut ctx, &eom, true).unwrap();
+        let p = [400.0, 2.0, 1.0];
+        let x = [1.2, 0.3, 0.1, 0.7];
+        let dx = sys.rhs(0.0, &x, &p);
+        let (r, rd, thd) = (1.2, 0.1, 0.7);
+        assert!((dx[0] - rd).abs() < 1e-15 && (dx[1] - thd).abs() < 1e-15);
+        assert!((dx[2] - (r * thd * thd - 400.0 / 2.0 * (r - 1.0))).abs() < 1e-12);
+        assert!((dx[3] - (-2.0 * rd * thd / r)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn exact_jacobian_matches_central_differences() {
+        let mut ctx = Context::new();
+        let eom = spring_polar(&mut ctx);
+        let exact = CompiledSystem::new(&mut ctx, &eom, true).unwrap();
+        let fd = CompiledSystem::new(&mut ctx, &eom, false).unwrap();
+        let p = [400.0, 2.0, 1.0];
+        let x = [1.2, 0.3, 0.1, 0.7];
+        let mut je = vec![0.0; 16];
+        let mut jf = vec![0.0; 16];
+        exact.jacobian_into(0.0, &x, &p, &mut je);
+        fd.jacobian_into(0.0, &x, &p, &mut jf);
+        for (a, b) in je.iter().zip(&jf) {
+            assert!((a - b).abs() < 1e-6 * (1.0 + a.abs()), "{je:?} vs {jf:?}");
+        }
+    }
+
+    #[test]
+    fn singular_mass_matrix_names_the_coordinate() {
+        let mut ctx = Context::new();
+        let eom = spring_polar(&mut ctx);
+        let sys = CompiledSystem::new(&mut ctx, &eom, false).unwrap();
+        // r = 0: the θ row of M is m r² = 0
+        let e = sys
+            .check_mass_matrix(0.0, &[0.0, 0.0, 0.0, 0.0], &[1.0, 1.0, 1.0])
+            .unwrap_err();
+        assert!(e.to_string().contains("`theta`"), "{e}");
+        let dx = sys.rhs(0.0, &[0.0, 0.0, 0.0, 0.0], &[1.0, 1.0, 1.0]);
+        assert!(dx[3].is_nan());
+    }
+
+    #[test]
+    fn parameters_bind_strictly() {
+        let names = vec!["k".to_string(), "m".to_string()];
+        let d = |n: &str| if n == "m" { Some(1.0) } else { None };
+        let e = bind_parameters(&names, &d, &[("kk".into(), 3.0)]).unwrap_err();
+        let s = e.to_string();
+        assert!(
+            s.contains("unknown parameter `kk`") && s.contains("no value for parameter `k`"),
+            "{s}"
+        );
+        let v = bind_parameters(&names, &d, &[("k".into(), 3.0)]).unwrap();
+        assert_eq!(v, vec![3.0, 1.0]);
+    }
+}
