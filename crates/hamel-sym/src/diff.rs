@@ -240,7 +240,7 @@ impl Context {
             // a derivative with respect to a constant is meaningless
             return Context::UNDEFINED;
         }
-        let fresh = self.fresh_symbol("diffvar");
+        let fresh = self.scratch_symbol("diffvar", 0);
         let e2 = self.subs(e, &[(wrt, fresh)]);
         let mut d = Differentiator::partial(self, fresh);
         let de = d.diff(self, e2);
@@ -262,16 +262,15 @@ impl Context {
         r
     }
 
-    /// A parameter symbol whose name is not yet used (names start with `#`, which the parser
-    /// does not accept, so they cannot clash with user symbols).
-    pub fn fresh_symbol(&mut self, hint: &str) -> ExprId {
-        let mut i = 0usize;
-        loop {
-            let name = format!("#{hint}{i}");
-            if self.lookup(&name).is_none() {
-                return self.symbol(&name);
-            }
-            i += 1;
+    /// The scratch parameter `#{hint}{index}` used inside one pass (created on first use,
+    /// then reused: passes substitute it back before returning, so results never contain it;
+    /// `#` names cannot be written in the parser's syntax, so they cannot clash with user
+    /// symbols).
+    pub fn scratch_symbol(&mut self, hint: &str, index: usize) -> ExprId {
+        let name = format!("#{hint}{index}");
+        match self.lookup(&name) {
+            Some(e) => e,
+            None => self.symbol(&name),
         }
     }
 }

@@ -21,7 +21,7 @@ impl Context {
         if point.is_empty() {
             return e;
         }
-        let eps = self.fresh_symbol("eps");
+        let eps = self.scratch_symbol("eps", 0);
         // x_i -> p_i + eps (x_i - p_i), simultaneously
         let ray: Vec<(ExprId, ExprId)> = point
             .iter()

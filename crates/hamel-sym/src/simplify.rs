@@ -385,11 +385,20 @@ impl Normalizer {
 
 /// Memoised "does this node contain a time-dependent symbol" for everything under `root`.
 fn time_dependence(ctx: &Context, root: ExprId) -> FxMap<ExprId, bool> {
+    depends_on(ctx, root, |s| ctx.is_time_dependent(s))
+}
+
+/// Memoised "does this node contain a symbol satisfying `pred`" for everything under `root`.
+fn depends_on(
+    ctx: &Context,
+    root: ExprId,
+    pred: impl Fn(crate::expr::SymbolId) -> bool,
+) -> FxMap<ExprId, bool> {
     let mut m: FxMap<ExprId, bool> = FxMap::default();
     let mut kids = Vec::new();
     for x in ctx.topo_order(&[root]) {
         let v = match ctx.node(x) {
-            Node::Sym(s) => ctx.is_time_dependent(*s),
+            Node::Sym(s) => pred(*s),
             _ => {
                 kids.clear();
                 ctx.push_children(x, &mut kids);
@@ -553,9 +562,138 @@ impl Context {
         for key in order {
             let parts = groups.remove(&key).expect("group exists");
             let coeff = self.add_many(parts);
+            let coeff = self.factor_common(coeff);
             out.push(self.mul(coeff, key));
         }
         self.add_many(out)
+    }
+
+    /// Take the factors common to every term of a sum out: `g*l*m0 + g*l*m1 -> g*l*(m0 + m1)`
+    /// (symbolic factors with numeric exponents of one sign, smallest power; numeric
+    /// coefficients stay inside, since the canonical form distributes them again).
+    pub fn factor_common(&mut self, s: ExprId) -> ExprId {
+        let Node::Add(ts) = self.node(s).clone() else {
+            return s;
+        };
+        let numeric_pow = |ctx: &mut Context, f: ExprId| -> (ExprId, Option<Number>) {
+            let (b, p) = ctx.split_pow(f);
+            match ctx.as_number(p) {
+                Some(n) => (b, Some(n)),
+                None => (f, None),
+            }
+        };
+        let (_, r0) = self.split_coeff(ts[0]);
+        let mut common: Vec<(ExprId, Number)> = Vec::new();
+        for f in self.factors(r0) {
+            if let (b, Some(n)) = numeric_pow(self, f) {
+                if r0 != Context::ONE {
+                    common.push((b, n));
+                }
+            }
+        }
+        for &t in ts[1..].iter() {
+            if common.is_empty() {
+                return s;
+            }
+            let (_, r) = self.split_coeff(t);
+            let mut here: FxMap<ExprId, Number> = FxMap::default();
+            for f in self.factors(r) {
+                if let (b, Some(n)) = numeric_pow(self, f) {
+                    if r != Context::ONE {
+                        here.insert(b, n);
+                    }
+                }
+            }
+            common.retain_mut(|(b, n)| match here.get(b) {
+                Some(&m) if m.is_negative() == n.is_negative() => {
+                    let smaller = if n.is_negative() {
+                        m.total_cmp(*n).is_gt()
+                    } else {
+                        m.total_cmp(*n).is_lt()
+                    };
+                    if smaller {
+                        *n = m;
+                    }
+                    true
+                }
+                _ => false,
+            });
+        }
+        if common.is_empty() {
+            return s;
+        }
+        let fs: Vec<ExprId> = common
+            .iter()
+            .map(|&(b, n)| {
+                let nn = self.number(n);
+                self.pow(b, nn)
+            })
+            .collect();
+        let c = self.mul_many(fs);
+        let ci = self.pow(c, Context::MINUS_ONE);
+        let rest: Vec<ExprId> = ts.iter().map(|&t| self.mul(t, ci)).collect();
+        let rest = self.add_many(rest);
+        self.mul(c, rest)
+    }
+
+    /// Coefficients of an expression linear in `xs`: `e = Σ coeffs[i] * xs[i] + rest`, with
+    /// `rest` free of every `x`. `None` when `e` is not linear in them (a power, a product of
+    /// two of them, or one inside a function). Coefficients are in expanded canonical form.
+    /// One expansion for all `xs` (a whole mass-matrix row from `e` and the `q''`).
+    pub fn linear_coefficients(
+        &mut self,
+        e: ExprId,
+        xs: &[ExprId],
+    ) -> Option<(Vec<ExprId>, ExprId)> {
+        let mut vars = Vec::with_capacity(xs.len());
+        let mut cur = e;
+        let mut back = Vec::new();
+        for (i, &x) in xs.iter().enumerate() {
+            let (v, e2) = self.as_variable(cur, x, i);
+            cur = e2;
+            vars.push(v);
+            if v != x {
+                back.push((v, x));
+            }
+        }
+        let ex = self.expand(cur);
+        let var_syms: Vec<crate::expr::SymbolId> =
+            vars.iter().filter_map(|&v| self.symbol_id(v)).collect();
+        let dep = depends_on(self, ex, |s| var_syms.contains(&s));
+        let index: FxMap<ExprId, usize> = vars.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+        let mut parts: Vec<Vec<ExprId>> = vec![Vec::new(); vars.len()];
+        let mut rest = Vec::new();
+        for t in self.terms(ex) {
+            if !dep[&t] {
+                rest.push(t);
+                continue;
+            }
+            let fs = self.factors(t);
+            let mut which = None;
+            let mut others = Vec::with_capacity(fs.len());
+            for f in fs {
+                if let Some(&i) = index.get(&f) {
+                    if which.is_some() {
+                        return None;
+                    }
+                    which = Some(i);
+                } else if dep.get(&f).copied().unwrap_or(true) {
+                    return None;
+                } else {
+                    others.push(f);
+                }
+            }
+            let i = which?;
+            parts[i].push(self.mul_many(others));
+        }
+        let mut coeffs = Vec::with_capacity(vars.len());
+        for p in parts {
+            let c = self.add_many(p);
+            coeffs.push(self.subs(c, &back));
+        }
+        let r = self.add_many(rest);
+        let r = self.subs(r, &back);
+        Some((coeffs, r))
     }
 
     /// In every term, `sin(u)^a * cos(u)^-b` (a, b > 0) -> `tan(u)^min(a,b) * ...`.
@@ -617,7 +755,7 @@ impl Context {
     /// Terms where `x` occurs other than as an integer power (inside a function, say) count
     /// as free of `x` (like SymPy's `coeff`). No trigonometric rewriting is done.
     pub fn coefficient(&mut self, e: ExprId, x: ExprId, power: i64) -> ExprId {
-        let (var, e2) = self.as_variable(e, x);
+        let (var, e2) = self.as_variable(e, x, 0);
         let ex = self.expand(e2);
         let want = Number::int(power as i128);
         let mut out = Vec::new();
@@ -641,8 +779,8 @@ impl Context {
         let mut vars = Vec::with_capacity(xs.len());
         let mut cur = e;
         let mut back = Vec::new();
-        for &x in xs {
-            let (v, e2) = self.as_variable(cur, x);
+        for (i, &x) in xs.iter().enumerate() {
+            let (v, e2) = self.as_variable(cur, x, i);
             cur = e2;
             vars.push(v);
             if v != x {
@@ -685,11 +823,11 @@ impl Context {
     }
 
     /// `(variable symbol, e with x replaced by it)`: `x` itself when it is a symbol.
-    fn as_variable(&mut self, e: ExprId, x: ExprId) -> (ExprId, ExprId) {
+    fn as_variable(&mut self, e: ExprId, x: ExprId, index: usize) -> (ExprId, ExprId) {
         if self.symbol_id(x).is_some() {
             return (x, e);
         }
-        let v = self.fresh_symbol("coeffvar");
+        let v = self.scratch_symbol("coeffvar", index);
         let e2 = self.subs(e, &[(x, v)]);
         (v, e2)
     }

@@ -86,8 +86,12 @@ impl Substituter {
                         }
                     }
                     // a bare power with a symbolic exponent only matches exactly
-                    let sub_matchable =
-                        ok && !(factors.len() == 1 && factors[0].1.is_one() && coeff.is_one());
+                    // (a numeric multiple like `2*x` only matches exactly: dividing every
+                    // `x` by 2 would surprise more than help)
+                    let sub_matchable = ok
+                        && coeff.is_one()
+                        && coeff.is_exact()
+                        && !(factors.len() == 1 && factors[0].1.is_one());
                     if sub_matchable {
                         prods.push(ProdKey {
                             coeff,

@@ -269,3 +269,28 @@ fn taylor_and_linearisation() {
     sym!("taylor(m*g*l*sin(theta), theta = a, 1)" => "m*g*l*sin(a) + m*g*l*cos(a)*(theta - a)");
     sym!("taylor(ln(x), x = 1, 2)" =>> "(x - 1) - (x - 1)^2/2");
 }
+
+#[test]
+fn linear_coefficients_and_common_factors() {
+    use hamel_sym::{parse, Context};
+    let mut c = Context::new();
+    let e = parse(
+        &mut c,
+        "m*l^2*a'' + m*l*b''*cos(a - b) + c*a' + m*g*l*sin(a)",
+    )
+    .unwrap();
+    let add = parse(&mut c, "a''").unwrap();
+    let bdd = parse(&mut c, "b''").unwrap();
+    let (k, rest) = c.linear_coefficients(e, &[add, bdd]).unwrap();
+    assert_eq!(k[0], parse(&mut c, "m*l^2").unwrap());
+    assert_eq!(k[1], parse(&mut c, "m*l*cos(a - b)").unwrap());
+    assert_eq!(rest, parse(&mut c, "c*a' + m*g*l*sin(a)").unwrap());
+    let nl = parse(&mut c, "a''^2 + b''").unwrap();
+    assert!(c.linear_coefficients(nl, &[add, bdd]).is_none());
+    let inside = parse(&mut c, "sin(a'') + b''").unwrap();
+    assert!(c.linear_coefficients(inside, &[add, bdd]).is_none());
+    let s = parse(&mut c, "g*l*m0 + g*l^2*m1").unwrap();
+    let f = c.factor_common(s);
+    assert_eq!(f, parse(&mut c, "g*l*(m0 + l*m1)").unwrap());
+    sym!("simplify(g*l*m0*sin(theta) + g*l*m1*sin(theta))" =>> "g*l*(m0 + m1)*sin(theta)");
+}
