@@ -1,1 +1,39 @@
-fn main() {}
+//! The `hamel` command line.
+//!
+//! One module per subcommand: add a variant to [`Commands`] holding the subcommand's clap
+//! `Args`, and a `run(args) -> Result<(), Box<dyn Error>>` in its own file. The result goes to
+//! standard output (alone on the last line); errors go to standard error with exit code 1
+//! (usage errors: clap's exit code 2).
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod expr_cmd;
+
+/// Equations of motion, derived symbolically.
+#[derive(Parser, Debug)]
+#[command(name = "hamel", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Commands,
+}
+
+#[derive(Subcommand, Debug)]
+enum Commands {
+    /// Work with one expression: simplify, differentiate, print as LaTeX, evaluate.
+    Expr(expr_cmd::ExprArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Commands::Expr(args) => expr_cmd::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
