@@ -9,5 +9,6 @@
 pub mod plot;
 pub mod progress;
 pub mod results;
+pub mod session;
 pub mod period;
 pub mod system;
