@@ -28,7 +28,7 @@ mod lines;
 mod map;
 mod root_locus;
 
-pub use colour::Rgb;
+pub(crate) use colour::Rgb;
 pub use lines::{plot_lines, plot_time_history, Curve, LinePanel, Signal, TimePanel};
 pub use map::{plot_stability_chart, ScalarGrid, StabilityChart};
 pub use root_locus::{
