@@ -32,7 +32,10 @@ fn rho(p: &[f64; 3], opts: &FloquetOptions) -> f64 {
 }
 
 fn chart(opts: &FloquetOptions) -> Vec<f64> {
-    (0..N * N).into_par_iter().map(|k| rho(&cell(k), opts)).collect()
+    (0..N * N)
+        .into_par_iter()
+        .map(|k| rho(&cell(k), opts))
+        .collect()
 }
 
 /// The variational equations X' = A(t) X of Mathieu written out as a plain 4-state system,
@@ -57,7 +60,14 @@ impl Dynamics for MathieuVariational {
 
 fn baseline_rho(p: &[f64; 3]) -> f64 {
     let sol = Dopri5::new(OdeOptions::with_tolerances(1e-9, 1e-12))
-        .solve(&MathieuVariational, p, (0.0, PI), &[1.0, 0.0, 0.0, 1.0], Output::Final, &[])
+        .solve(
+            &MathieuVariational,
+            p,
+            (0.0, PI),
+            &[1.0, 0.0, 0.0, 1.0],
+            Output::Final,
+            &[],
+        )
         .expect("baseline integrates");
     let m = &sol.x_final;
     let (tr, det) = (m[0] + m[3], m[0] * m[3] - m[1] * m[2]);
@@ -71,10 +81,16 @@ fn baseline_rho(p: &[f64; 3]) -> f64 {
 
 /// CPU time of this process, all threads (s), from /proc/self/stat (Linux; NaN elsewhere).
 fn cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else { return f64::NAN };
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
     let after = stat.rsplit_once(')').map(|x| x.1).unwrap_or("");
     let f: Vec<&str> = after.split_whitespace().collect();
-    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let ticks = |i: usize| {
+        f.get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
     // Fields 14 and 15 of stat (utime, stime) are at 11 and 12 after the command name.
     (ticks(11) + ticks(12)) / 100.0
 }
@@ -111,8 +127,18 @@ fn main() {
             .map(|(&k, r)| (chart[k] - r).abs() / r)
             .fold(0.0f64, f64::max)
     };
-    let flips = |chart: &[f64]| subset.iter().zip(&reference).filter(|(&k, r)| (chart[k] < 1.0) != (**r < 1.0)).count();
-    println!("reference: {} cells, adaptive DOP853 rtol 1e-13, {:.2} s\n", subset.len(), t_ref);
+    let flips = |chart: &[f64]| {
+        subset
+            .iter()
+            .zip(&reference)
+            .filter(|(&k, r)| (chart[k] < 1.0) != (**r < 1.0))
+            .count()
+    };
+    println!(
+        "reference: {} cells, adaptive DOP853 rtol 1e-13, {:.2} s\n",
+        subset.len(),
+        t_ref
+    );
 
     println!("load average before: {}\n", load_average());
     println!("| variant | wall s (median, min) | CPU s per run | runs | max rel err of max|mu| (subset) | stability flips | stable % |");
@@ -144,7 +170,11 @@ fn main() {
             linear_in_states: true,
             ..FloquetOptions::with_period(PI)
         };
-        report(&format!("hamel DOP853 fixed {steps} steps, rayon"), &opts, 7);
+        report(
+            &format!("hamel DOP853 fixed {steps} steps, rayon"),
+            &opts,
+            7,
+        );
     }
     let adaptive = FloquetOptions {
         linear_in_states: true,

@@ -17,6 +17,9 @@
 //! | `μ` | Floquet multiplier | - |
 //! | `λ = ln μ / T` | Floquet exponent | 1/s |
 
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
+
 use crate::dynamics::{Dynamics, Jacobian, Periodic};
 use crate::ode::dop853::Dop853Stepper;
 use crate::ode::driver::{integrate, Attempt, OdeRhs, Stepper};
@@ -166,7 +169,8 @@ pub struct FloquetResult {
 impl FloquetResult {
     /// Relative Liouville residual `|det M - exp(∫tr J)| / exp(∫tr J)`.
     pub fn liouville_error(&self) -> f64 {
-        (self.det_monodromy - self.liouville_det).abs() / self.liouville_det.abs().max(f64::MIN_POSITIVE)
+        (self.det_monodromy - self.liouville_det).abs()
+            / self.liouville_det.abs().max(f64::MIN_POSITIVE)
     }
 }
 
@@ -264,7 +268,9 @@ impl<D: Dynamics + ?Sized, J: JacSource<D>> OdeRhs for Variational<'_, D, J> {
         self.nfev += 1;
         let off = if self.linear { 0 } else { n };
         if self.linear {
-            self.nfev += self.src.eval(self.sys, t, &self.x_base, self.p, &mut self.jac);
+            self.nfev += self
+                .src
+                .eval(self.sys, t, &self.x_base, self.p, &mut self.jac);
         } else {
             let (x, _) = z.split_at(n);
             self.sys.rhs_into(t, x, self.p, &mut dz[..n]);
@@ -334,7 +340,16 @@ impl Stepper for FixedDop853 {
         let _ = (opts, stats);
         Ok(Attempt::Error(0.0))
     }
-    fn prepare_dense<R: OdeRhs>(&mut self, rhs: &mut R, t: f64, x: &[f64], f: &[f64], h: f64, x_new: &[f64], f_new: &[f64]) {
+    fn prepare_dense<R: OdeRhs>(
+        &mut self,
+        rhs: &mut R,
+        t: f64,
+        x: &[f64],
+        f: &[f64],
+        h: f64,
+        x_new: &[f64],
+        f_new: &[f64],
+    ) {
         self.0.prepare_dense(rhs, t, x, f, h, x_new, f_new)
     }
     fn dense(&self, theta: f64, x: &[f64], out: &mut [f64]) {
@@ -372,7 +387,12 @@ pub fn floquet_with_jacobian<D: Jacobian + ?Sized>(
 }
 
 /// Check `f(t + T, x) = f(t, x)` at four sample times and two states.
-pub fn check_period<D: Dynamics + ?Sized>(sys: &D, base_state: &[f64], params: &[f64], period: f64) -> Result<(), FloquetError> {
+pub fn check_period<D: Dynamics + ?Sized>(
+    sys: &D,
+    base_state: &[f64],
+    params: &[f64],
+    period: f64,
+) -> Result<(), FloquetError> {
     let n = sys.nstates();
     let mut f0 = vec![0.0; n];
     let mut f1 = vec![0.0; n];
@@ -393,7 +413,11 @@ pub fn check_period<D: Dynamics + ?Sized>(sys: &D, base_state: &[f64], params: &
                     return Err(FloquetError::NotAPeriod {
                         period,
                         t,
-                        state: sys.state_names().get(i).cloned().unwrap_or_else(|| format!("x{i}")),
+                        state: sys
+                            .state_names()
+                            .get(i)
+                            .cloned()
+                            .unwrap_or_else(|| format!("x{i}")),
                         difference: d,
                     });
                 }
@@ -462,7 +486,16 @@ fn floquet_impl<D: Dynamics + ?Sized, J: JacSource<D>>(
         let sol = match opts.method {
             FloquetMethod::Adaptive(o) => {
                 let mut st = Dop853Stepper::new(nz);
-                integrate(&mut st, &mut var, (0.0, period), &z0, Output::Final, &[], &o, 0)?
+                integrate(
+                    &mut st,
+                    &mut var,
+                    (0.0, period),
+                    &z0,
+                    Output::Final,
+                    &[],
+                    &o,
+                    0,
+                )?
             }
             FloquetMethod::FixedStep(steps) => {
                 if steps == 0 {
@@ -476,7 +509,16 @@ fn floquet_impl<D: Dynamics + ?Sized, J: JacSource<D>>(
                     ..OdeOptions::default()
                 };
                 let mut st = FixedDop853(Dop853Stepper::new(nz));
-                integrate(&mut st, &mut var, (0.0, period), &z0, Output::Final, &[], &o, steps)?
+                integrate(
+                    &mut st,
+                    &mut var,
+                    (0.0, period),
+                    &z0,
+                    Output::Final,
+                    &[],
+                    &o,
+                    steps,
+                )?
             }
         };
         stats.steps += sol.stats.steps;
@@ -514,7 +556,11 @@ fn floquet_impl<D: Dynamics + ?Sized, J: JacSource<D>>(
     };
     let monodromy = z_end[off..off + n * n].to_vec();
     let trace_integral = z_end[off + n * n];
-    let orbit_end = if linear { x0.clone() } else { z_end[..n].to_vec() };
+    let orbit_end = if linear {
+        x0.clone()
+    } else {
+        z_end[..n].to_vec()
+    };
     let mut multipliers = eigenvalues(&monodromy, n)?;
     multipliers.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
     let exponents = multipliers
@@ -575,7 +621,11 @@ fn determinant(m: &[f64], n: usize) -> f64 {
 pub(crate) fn eigenvalues(m: &[f64], n: usize) -> Result<Vec<c64>, FloquetError> {
     if let Some(i) = m.iter().position(|v| !v.is_finite()) {
         return Err(FloquetError::Eigen {
-            what: format!("monodromy entry ({}, {}) is not finite", i / n.max(1), i % n.max(1)),
+            what: format!(
+                "monodromy entry ({}, {}) is not finite",
+                i / n.max(1),
+                i % n.max(1)
+            ),
         });
     }
     match n {
@@ -588,7 +638,11 @@ pub(crate) fn eigenvalues(m: &[f64], n: usize) -> Result<Vec<c64>, FloquetError>
             let disc = 0.25 * (m[0] - m[3]) * (m[0] - m[3]) + m[1] * m[2];
             if disc >= 0.0 {
                 let s = disc.sqrt();
-                let l1 = if half_tr >= 0.0 { half_tr + s } else { half_tr - s };
+                let l1 = if half_tr >= 0.0 {
+                    half_tr + s
+                } else {
+                    half_tr - s
+                };
                 let l2 = if l1 != 0.0 { det / l1 } else { half_tr - s };
                 Ok(vec![c64::new(l1, 0.0), c64::new(l2, 0.0)])
             } else {

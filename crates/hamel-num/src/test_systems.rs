@@ -28,7 +28,10 @@ impl HarmonicOscillator {
     /// Exact state at `t` (s) from `x0 = [y0, v0]`.
     pub fn exact(omega: f64, x0: &[f64], t: f64) -> Vec<f64> {
         let (s, c) = (omega * t).sin_cos();
-        vec![x0[0] * c + x0[1] / omega * s, -x0[0] * omega * s + x0[1] * c]
+        vec![
+            x0[0] * c + x0[1] / omega * s,
+            -x0[0] * omega * s + x0[1] * c,
+        ]
     }
 }
 
@@ -157,7 +160,12 @@ pub struct StiffLinear;
 impl StiffLinear {
     fn matrix(l: f64) -> [f64; 4] {
         // V diag(-1, -l) V^-1 with V^-1 = 0.5 [[1, 1], [1, -1]].
-        [0.5 * (-1.0 - l), 0.5 * (-1.0 + l), 0.5 * (-1.0 + l), 0.5 * (-1.0 - l)]
+        [
+            0.5 * (-1.0 - l),
+            0.5 * (-1.0 + l),
+            0.5 * (-1.0 + l),
+            0.5 * (-1.0 - l),
+        ]
     }
     /// Exact state at `t` (s).
     pub fn exact(lambda_fast: f64, x0: &[f64], t: f64) -> Vec<f64> {

@@ -9,8 +9,8 @@
 //! matrices of the Fourier-coefficient recurrences, by Sturm bisection).
 
 use hamel_num::floquet::{
-    check_period, floquet, floquet_with_jacobian, FloquetError, FloquetMethod, FloquetOptions, ShootingOptions,
-    Stability,
+    check_period, floquet, floquet_with_jacobian, FloquetError, FloquetMethod, FloquetOptions,
+    ShootingOptions, Stability,
 };
 use hamel_num::ode::{Dop853, Integrator, OdeOptions, Output};
 use hamel_num::test_systems::{ForcedDuffing, Mathieu};
@@ -78,7 +78,9 @@ fn characteristic(kind: u8, q: f64, index: usize) -> f64 {
     let (d, e): (Vec<f64>, Vec<f64>) = match kind {
         0 => {
             let d = (0..m).map(|k| (2 * k * 2 * k) as f64).collect();
-            let e = (0..m - 1).map(|k| if k == 0 { 2f64.sqrt() * q } else { q }).collect();
+            let e = (0..m - 1)
+                .map(|k| if k == 0 { 2f64.sqrt() * q } else { q })
+                .collect();
             (d, e)
         }
         1 | 2 => {
@@ -88,7 +90,10 @@ fn characteristic(kind: u8, q: f64, index: usize) -> f64 {
                 .collect();
             (d, vec![q; m - 1])
         }
-        _ => ((1..=m).map(|k| (2 * k * 2 * k) as f64).collect(), vec![q; m - 1]),
+        _ => (
+            (1..=m).map(|k| (2 * k * 2 * k) as f64).collect(),
+            vec![q; m - 1],
+        ),
     };
     tridiagonal_eigenvalues(&d, &e)[index]
 }
@@ -147,7 +152,10 @@ fn table_20_1_agrees_with_the_recurrence_eigenvalues() {
     for &(name, q, a_table, kind, index, _) in TABLE_20_1 {
         let a = characteristic(kind, q, index);
         // The table is rounded to 9 decimals.
-        assert!((a - a_table).abs() < 6e-10, "{name}({q}): recurrence {a:.12}, table {a_table}");
+        assert!(
+            (a - a_table).abs() < 6e-10,
+            "{name}({q}): recurrence {a:.12}, table {a_table}"
+        );
     }
 }
 
@@ -158,16 +166,25 @@ fn mathieu_multiplier_is_plus_or_minus_one_at_characteristic_values() {
         let a = characteristic(kind, q, index);
         let r = floquet_with_jacobian(&Mathieu, &[1.0, 0.0], &[a, q, 0.0], &opts).unwrap();
         let trace = r.monodromy[0] + r.monodromy[3];
-        println!("{name}({q}) = {a:.12}: trace = {trace:.13}, steps {}", r.stats.steps);
-        assert!((trace - 2.0 * sign).abs() < 1e-9, "{name}({q}): trace {trace}, expected {}", 2.0 * sign);
+        println!(
+            "{name}({q}) = {a:.12}: trace = {trace:.13}, steps {}",
+            r.stats.steps
+        );
+        assert!(
+            (trace - 2.0 * sign).abs() < 1e-9,
+            "{name}({q}): trace {trace}, expected {}",
+            2.0 * sign
+        );
         // A double multiplier ±1 (det = 1, Jordan block): its computed modulus is 1 only to
         // about sqrt(trace error) ~ 1e-5, so no Marginal/Unstable verdict is asserted here.
         assert!((r.max_abs_multiplier - 1.0).abs() < 1e-4);
         // At the tabulated (rounded) value the trace moves by |d tr/da| * 5e-10 at most.
         let r2 = floquet_with_jacobian(&Mathieu, &[1.0, 0.0], &[a_table, q, 0.0], &opts).unwrap();
         let da = 1e-6;
-        let r3 = floquet_with_jacobian(&Mathieu, &[1.0, 0.0], &[a_table + da, q, 0.0], &opts).unwrap();
-        let slope = ((r3.monodromy[0] + r3.monodromy[3]) - (r2.monodromy[0] + r2.monodromy[3])) / da;
+        let r3 =
+            floquet_with_jacobian(&Mathieu, &[1.0, 0.0], &[a_table + da, q, 0.0], &opts).unwrap();
+        let slope =
+            ((r3.monodromy[0] + r3.monodromy[3]) - (r2.monodromy[0] + r2.monodromy[3])) / da;
         let trace2 = r2.monodromy[0] + r2.monodromy[3];
         assert!(
             (trace2 - 2.0 * sign).abs() < 1e-9 + slope.abs() * 5e-10,
@@ -180,10 +197,19 @@ fn mathieu_multiplier_is_plus_or_minus_one_at_characteristic_values() {
 fn liouville_identity_for_damped_mathieu() {
     // det M = exp(∫ tr A dt) = exp(-2 mu pi) for every a, q.
     let opts = tight();
-    for &(a, q, mu) in &[(1.0, 1.0, 0.02), (4.0, 3.0, 0.1), (-0.5, 0.5, 0.3), (8.0, 5.0, 0.05)] {
+    for &(a, q, mu) in &[
+        (1.0, 1.0, 0.02),
+        (4.0, 3.0, 0.1),
+        (-0.5, 0.5, 0.3),
+        (8.0, 5.0, 0.05),
+    ] {
         let r = floquet_with_jacobian(&Mathieu, &[0.3, -0.2], &[a, q, mu], &opts).unwrap();
         let exact = (-2.0 * mu * PI).exp();
-        assert!((r.det_monodromy - exact).abs() < 1e-10 * exact, "a={a} q={q}: det {} vs {exact}", r.det_monodromy);
+        assert!(
+            (r.det_monodromy - exact).abs() < 1e-10 * exact,
+            "a={a} q={q}: det {} vs {exact}",
+            r.det_monodromy
+        );
         assert!((r.trace_integral + 2.0 * mu * PI).abs() < 1e-12);
         assert!(r.liouville_error() < 1e-10);
         // Product of multipliers = det M.
@@ -207,7 +233,14 @@ fn growth_rate_matches_long_time_integration_in_an_unstable_cell() {
         ..OdeOptions::with_tolerances(1e-12, 1e-14)
     };
     let sol = Dop853::new(opts)
-        .solve(&Mathieu, &[a, q, mu], (0.0, 30.0 * PI), &[1.0, 0.0], Output::At(&ts), &[])
+        .solve(
+            &Mathieu,
+            &[a, q, mu],
+            (0.0, 30.0 * PI),
+            &[1.0, 0.0],
+            Output::At(&ts),
+            &[],
+        )
         .unwrap();
     let norm = |k: usize| {
         let x = sol.state(k);
@@ -215,7 +248,10 @@ fn growth_rate_matches_long_time_integration_in_an_unstable_cell() {
     };
     // Sample once per period: the norm ratio over whole periods is |mu_1|^10 up to (mu2/mu1)^20.
     let measured = (norm(30) / norm(20)).ln() / (10.0 * PI);
-    assert!((measured - rate).abs() < 1e-8, "long-run rate {measured}, Floquet {rate}");
+    assert!(
+        (measured - rate).abs() < 1e-8,
+        "long-run rate {measured}, Floquet {rate}"
+    );
 }
 
 #[test]
@@ -228,13 +264,22 @@ fn stability_classification() {
     // Same cell undamped: multipliers on the unit circle, marginal.
     let r = floquet_with_jacobian(&Mathieu, &[1.0, 0.0], &[3.0, 0.5, 0.0], &opts).unwrap();
     assert_eq!(r.stability, Stability::Marginal);
-    assert!((r.multipliers[0].norm() - 1.0).abs() < 1e-10 && (r.multipliers[1].norm() - 1.0).abs() < 1e-10);
+    assert!(
+        (r.multipliers[0].norm() - 1.0).abs() < 1e-10
+            && (r.multipliers[1].norm() - 1.0).abs() < 1e-10
+    );
     // Mathieu q = 0: y'' + a y = 0, multipliers exp(±i sqrt(a) pi).
     let r = floquet_with_jacobian(&Mathieu, &[1.0, 0.0], &[2.0, 0.0, 0.0], &opts).unwrap();
     let ang = 2f64.sqrt() * PI;
     let m = r.multipliers[0];
-    assert!((m.re - ang.cos()).abs() < 1e-10 && (m.im.abs() - ang.sin().abs()).abs() < 1e-10, "{m}");
-    assert!((r.exponents[0].im.abs() - (2.0 * PI - ang) / PI).abs() < 1e-10 || (r.exponents[0].im.abs() - ang / PI).abs() < 1e-10);
+    assert!(
+        (m.re - ang.cos()).abs() < 1e-10 && (m.im.abs() - ang.sin().abs()).abs() < 1e-10,
+        "{m}"
+    );
+    assert!(
+        (r.exponents[0].im.abs() - (2.0 * PI - ang) / PI).abs() < 1e-10
+            || (r.exponents[0].im.abs() - ang / PI).abs() < 1e-10
+    );
 }
 
 #[test]
@@ -242,9 +287,23 @@ fn finite_difference_jacobian_and_linear_shortcut_agree_with_exact() {
     let p = [2.5, 1.7, 0.05];
     let exact = floquet_with_jacobian(&Mathieu, &[0.0, 0.0], &p, &tight()).unwrap();
     let fd = floquet(&Mathieu, &[0.0, 0.0], &p, &tight()).unwrap();
-    let lin = floquet_with_jacobian(&Mathieu, &[0.0, 0.0], &p, &FloquetOptions { linear_in_states: true, ..tight() }).unwrap();
+    let lin = floquet_with_jacobian(
+        &Mathieu,
+        &[0.0, 0.0],
+        &p,
+        &FloquetOptions {
+            linear_in_states: true,
+            ..tight()
+        },
+    )
+    .unwrap();
     for i in 0..4 {
-        assert!((fd.monodromy[i] - exact.monodromy[i]).abs() < 1e-8, "{:?} vs {:?}", fd.monodromy, exact.monodromy);
+        assert!(
+            (fd.monodromy[i] - exact.monodromy[i]).abs() < 1e-8,
+            "{:?} vs {:?}",
+            fd.monodromy,
+            exact.monodromy
+        );
         assert!((lin.monodromy[i] - exact.monodromy[i]).abs() < 1e-11);
     }
     // Any base state gives the same monodromy for a linear system.
@@ -257,10 +316,17 @@ fn finite_difference_jacobian_and_linear_shortcut_agree_with_exact() {
         &Mathieu,
         &[0.0, 0.0],
         &p,
-        &FloquetOptions { method: FloquetMethod::FixedStep(200), linear_in_states: true, ..tight() },
+        &FloquetOptions {
+            method: FloquetMethod::FixedStep(200),
+            linear_in_states: true,
+            ..tight()
+        },
     )
     .unwrap();
-    assert!((fixed.max_abs_multiplier - exact.max_abs_multiplier).abs() < 1e-10 * exact.max_abs_multiplier);
+    assert!(
+        (fixed.max_abs_multiplier - exact.max_abs_multiplier).abs()
+            < 1e-10 * exact.max_abs_multiplier
+    );
 }
 
 /// Two uncoupled Mathieu oscillators with different (a, q): a 4-state system, so the
@@ -287,7 +353,12 @@ fn general_size_multipliers_via_eigen_solver() {
     let both = floquet(&TwoMathieu, &[0.0; 4], &p, &opts).unwrap();
     let first = floquet(&Mathieu, &[0.0; 2], &[p[0], p[1], 0.01], &opts).unwrap();
     let second = floquet(&Mathieu, &[0.0; 2], &[p[2], p[3], 0.01], &opts).unwrap();
-    let mut expected: Vec<_> = first.multipliers.iter().chain(&second.multipliers).cloned().collect();
+    let mut expected: Vec<_> = first
+        .multipliers
+        .iter()
+        .chain(&second.multipliers)
+        .cloned()
+        .collect();
     for m in &both.multipliers {
         let (k, d) = expected
             .iter()
@@ -312,8 +383,16 @@ fn shooting_finds_the_closed_form_orbit_of_the_linear_forced_oscillator() {
     };
     let r = floquet_with_jacobian(&ForcedDuffing, &[5.0, -3.0], &p, &opts).unwrap();
     let exact = ForcedDuffing::linear_orbit_start(p[0], p[1], p[3], p[4]);
-    assert!((r.orbit_start[0] - exact[0]).abs() < 1e-9 && (r.orbit_start[1] - exact[1]).abs() < 1e-9, "{:?} vs {exact:?}", r.orbit_start);
-    assert!(r.shooting_iterations >= 1 && r.shooting_iterations <= 3, "{} iterations", r.shooting_iterations);
+    assert!(
+        (r.orbit_start[0] - exact[0]).abs() < 1e-9 && (r.orbit_start[1] - exact[1]).abs() < 1e-9,
+        "{:?} vs {exact:?}",
+        r.orbit_start
+    );
+    assert!(
+        r.shooting_iterations >= 1 && r.shooting_iterations <= 3,
+        "{} iterations",
+        r.shooting_iterations
+    );
     // Linear damped oscillator: multipliers exp((-delta/2 ± i wd) T), |mu| = exp(-delta T / 2).
     let t = ForcedDuffing.period(&p);
     assert!((r.max_abs_multiplier - (-p[0] * t / 2.0).exp()).abs() < 1e-9);
@@ -330,15 +409,31 @@ fn shooting_on_the_nonlinear_duffing_oscillator() {
     let t = ForcedDuffing.period(&p);
     // Periodic: an independent integration from the orbit start returns to it after T.
     let sol = Dop853::new(OdeOptions::with_tolerances(1e-12, 1e-14))
-        .solve(&ForcedDuffing, &p, (0.0, t), &r.orbit_start, Output::Final, &[])
+        .solve(
+            &ForcedDuffing,
+            &p,
+            (0.0, t),
+            &r.orbit_start,
+            Output::Final,
+            &[],
+        )
         .unwrap();
     for i in 0..2 {
-        assert!((sol.x_final[i] - r.orbit_start[i]).abs() < 1e-8, "{:?} vs {:?}", sol.x_final, r.orbit_start);
+        assert!(
+            (sol.x_final[i] - r.orbit_start[i]).abs() < 1e-8,
+            "{:?} vs {:?}",
+            sol.x_final,
+            r.orbit_start
+        );
     }
     // Liouville: tr J = -delta, det M = exp(-delta T) (nonlinear, so this tests the
     // variational equations along a non-trivial orbit).
     assert!((r.det_monodromy - (-p[0] * t).exp()).abs() < 1e-9);
-    assert!(r.orbit_start[0].abs() > 0.1, "non-trivial orbit {:?}", r.orbit_start);
+    assert!(
+        r.orbit_start[0].abs() > 0.1,
+        "non-trivial orbit {:?}",
+        r.orbit_start
+    );
     // FD Jacobian reaches the same orbit.
     let fd = floquet(&ForcedDuffing, &[0.0, 0.0], &p, &opts).unwrap();
     assert!((fd.orbit_start[0] - r.orbit_start[0]).abs() < 1e-8);
@@ -357,8 +452,16 @@ fn invalid_periods_are_errors() {
         Err(FloquetError::InvalidPeriod { .. })
     ));
     // pi/2 is not a period of cos 2t; 2 pi is.
-    let e = floquet(&Mathieu, &[0.0, 0.0], &p, &FloquetOptions { check_period: true, ..FloquetOptions::with_period(PI / 2.0) })
-        .unwrap_err();
+    let e = floquet(
+        &Mathieu,
+        &[0.0, 0.0],
+        &p,
+        &FloquetOptions {
+            check_period: true,
+            ..FloquetOptions::with_period(PI / 2.0)
+        },
+    )
+    .unwrap_err();
     match e {
         FloquetError::NotAPeriod { ref state, .. } => assert_eq!(state, "y'"),
         other => panic!("{other}"),
@@ -392,7 +495,13 @@ impl Jacobian for Runaway {
 
 #[test]
 fn integration_failure_is_reported_with_the_state() {
-    let e = floquet_with_jacobian(&Runaway, &[1.0], &[], &FloquetOptions::with_period(2.0 * PI)).unwrap_err();
+    let e = floquet_with_jacobian(
+        &Runaway,
+        &[1.0],
+        &[],
+        &FloquetOptions::with_period(2.0 * PI),
+    )
+    .unwrap_err();
     let msg = e.to_string();
     assert!(matches!(e, FloquetError::Integration(_)), "{msg}");
     assert!(msg.contains("amplitude"), "{msg}");

@@ -2,9 +2,12 @@
 //! plus dense output, event location and divergence errors.
 
 use hamel_num::ode::{
-    Crossing, Dop853, Dopri5, Event, Integrator, OdeError, OdeOptions, Output, Radau5, Rk4, Solution,
+    Crossing, Dop853, Dopri5, Event, Integrator, OdeError, OdeOptions, Output, Radau5, Rk4,
+    Solution,
 };
-use hamel_num::test_systems::{references, Blowup, HarmonicOscillator, Logistic, Reference, StiffLinear};
+use hamel_num::test_systems::{
+    references, Blowup, HarmonicOscillator, Logistic, Reference, StiffLinear,
+};
 use hamel_num::Dynamics;
 
 /// Largest error over the sampled output, scaled by the tolerance `atol + rtol max|x_i|`
@@ -12,7 +15,9 @@ use hamel_num::Dynamics;
 fn scaled_error(r: &Reference, sol: &Solution, rtol: f64, atol: f64) -> f64 {
     let exact: Vec<Vec<f64>> = sol.t.iter().map(|&t| (r.exact)(t)).collect();
     let n = r.x0.len();
-    let size: Vec<f64> = (0..n).map(|i| exact.iter().fold(0.0f64, |m, e| m.max(e[i].abs()))).collect();
+    let size: Vec<f64> = (0..n)
+        .map(|i| exact.iter().fold(0.0f64, |m, e| m.max(e[i].abs())))
+        .collect();
     let mut worst = 0.0f64;
     for (k, e) in exact.iter().enumerate() {
         for i in 0..n {
@@ -41,7 +46,14 @@ fn run_all<I: Integrator>(make: impl Fn(f64, f64) -> I, explicit: bool) {
             let integ = make(rtol, atol);
             let ts = grid(r.t_end, 100);
             let sol = integ
-                .solve_with_jacobian(r.system.as_ref(), &r.params, (0.0, r.t_end), &r.x0, Output::At(&ts), &[])
+                .solve_with_jacobian(
+                    r.system.as_ref(),
+                    &r.params,
+                    (0.0, r.t_end),
+                    &r.x0,
+                    Output::At(&ts),
+                    &[],
+                )
                 .unwrap_or_else(|e| panic!("{} on {}: {e}", integ.name(), r.name));
             assert_eq!(sol.t.len(), ts.len());
             let err = scaled_error(&r, &sol, rtol, atol);
@@ -53,7 +65,12 @@ fn run_all<I: Integrator>(make: impl Fn(f64, f64) -> I, explicit: bool) {
                 sol.stats.rejected,
                 sol.stats.rhs_evals
             );
-            assert!(err < FACTOR, "{} on {} at rtol {rtol:e}: error {err} x tolerance", integ.name(), r.name);
+            assert!(
+                err < FACTOR,
+                "{} on {} at rtol {rtol:e}: error {err} x tolerance",
+                integ.name(),
+                r.name
+            );
             // Not absurdly over-accurate either (would mean the tolerance is ignored):
             // the step count must grow when the tolerance is tightened.
             assert!(sol.stats.steps > 0 && sol.stats.rhs_evals > 0);
@@ -63,17 +80,26 @@ fn run_all<I: Integrator>(make: impl Fn(f64, f64) -> I, explicit: bool) {
 
 #[test]
 fn dop853_on_every_reference() {
-    run_all(|rtol, atol| Dop853::new(OdeOptions::with_tolerances(rtol, atol)), true);
+    run_all(
+        |rtol, atol| Dop853::new(OdeOptions::with_tolerances(rtol, atol)),
+        true,
+    );
 }
 
 #[test]
 fn dopri5_on_every_reference() {
-    run_all(|rtol, atol| Dopri5::new(OdeOptions::with_tolerances(rtol, atol)), true);
+    run_all(
+        |rtol, atol| Dopri5::new(OdeOptions::with_tolerances(rtol, atol)),
+        true,
+    );
 }
 
 #[test]
 fn radau5_on_every_reference_including_stiff() {
-    run_all(|rtol, atol| Radau5::new(OdeOptions::with_tolerances(rtol, atol)), false);
+    run_all(
+        |rtol, atol| Radau5::new(OdeOptions::with_tolerances(rtol, atol)),
+        false,
+    );
 }
 
 #[test]
@@ -87,7 +113,11 @@ fn radau5_with_finite_difference_jacobian() {
     for (k, &t) in ts.iter().enumerate() {
         let e = StiffLinear::exact(1e4, &x0, t);
         for i in 0..2 {
-            assert!((sol.state(k)[i] - e[i]).abs() < 1e-6, "t = {t}: {:?} vs {e:?}", sol.state(k));
+            assert!(
+                (sol.state(k)[i] - e[i]).abs() < 1e-6,
+                "t = {t}: {:?} vs {e:?}",
+                sol.state(k)
+            );
         }
     }
     // Stiff: an implicit method takes far fewer steps than the explicit stability limit
@@ -111,15 +141,22 @@ fn rk4_converges_at_fourth_order() {
     let sys = HarmonicOscillator;
     let x0 = [1.0, 0.5];
     let err = |steps: usize| {
-        let sol = Rk4::new(steps).solve(&sys, &[2.0], (0.0, 10.0), &x0, Output::Final, &[]).unwrap();
+        let sol = Rk4::new(steps)
+            .solve(&sys, &[2.0], (0.0, 10.0), &x0, Output::Final, &[])
+            .unwrap();
         assert_eq!(sol.stats.steps, steps);
         assert_eq!(sol.t_final, 10.0);
         let e = HarmonicOscillator::exact(2.0, &x0, 10.0);
-        (sol.x_final[0] - e[0]).abs().max((sol.x_final[1] - e[1]).abs())
+        (sol.x_final[0] - e[0])
+            .abs()
+            .max((sol.x_final[1] - e[1]).abs())
     };
     let (e1, e2) = (err(200), err(400));
     let order = (e1 / e2).log2();
-    assert!((order - 4.0).abs() < 0.2, "observed order {order} ({e1:e}, {e2:e})");
+    assert!(
+        (order - 4.0).abs() < 0.2,
+        "observed order {order} ({e1:e}, {e2:e})"
+    );
     assert!(e2 < 1e-5);
 }
 
@@ -129,11 +166,17 @@ fn output_does_not_depend_on_the_output_grid() {
     // times, to round-off: outputs never shorten steps.
     let sys = Logistic;
     for integ_name in ["DOP853", "DOPRI5"] {
-        let solve = |ts: &[f64]| match integ_name {
-            "DOP853" => Dop853::default().solve(&sys, &[1.5], (0.0, 10.0), &[0.01], Output::At(ts), &[]),
-            _ => Dopri5::default().solve(&sys, &[1.5], (0.0, 10.0), &[0.01], Output::At(ts), &[]),
-        }
-        .unwrap();
+        let solve = |ts: &[f64]| {
+            match integ_name {
+                "DOP853" => {
+                    Dop853::default().solve(&sys, &[1.5], (0.0, 10.0), &[0.01], Output::At(ts), &[])
+                }
+                _ => {
+                    Dopri5::default().solve(&sys, &[1.5], (0.0, 10.0), &[0.01], Output::At(ts), &[])
+                }
+            }
+            .unwrap()
+        };
         let coarse = solve(&[0.0, 5.0, 10.0]);
         let fine_t = grid(10.0, 1000);
         let fine = solve(&fine_t);
@@ -151,7 +194,9 @@ fn dense_output_is_accurate_between_steps() {
     let x0 = [1.0, 0.0];
     let ts = grid(10.0, 997);
     let opts = OdeOptions::with_tolerances(1e-8, 1e-10);
-    let sol = Dop853::new(opts).solve(&sys, &[1.0], (0.0, 10.0), &x0, Output::At(&ts), &[]).unwrap();
+    let sol = Dop853::new(opts)
+        .solve(&sys, &[1.0], (0.0, 10.0), &x0, Output::At(&ts), &[])
+        .unwrap();
     assert!(sol.stats.steps < 60);
     let mut worst = 0.0f64;
     for (k, &t) in ts.iter().enumerate() {
@@ -163,7 +208,9 @@ fn dense_output_is_accurate_between_steps() {
 #[test]
 fn steps_output_records_every_accepted_step() {
     let sys = HarmonicOscillator;
-    let sol = Dop853::default().solve(&sys, &[1.0], (0.0, 3.0), &[1.0, 0.0], Output::Steps, &[]).unwrap();
+    let sol = Dop853::default()
+        .solve(&sys, &[1.0], (0.0, 3.0), &[1.0, 0.0], Output::Steps, &[])
+        .unwrap();
     assert_eq!(sol.t.len(), sol.stats.steps + 1);
     assert_eq!(sol.t[0], 0.0);
     assert_eq!(*sol.t.last().unwrap(), 3.0);
@@ -177,7 +224,11 @@ fn backward_integration() {
     let sol = Dop853::new(OdeOptions::with_tolerances(1e-10, 1e-12))
         .solve(&sys, &[1.0], (2.0, 0.0), &x1, Output::Final, &[])
         .unwrap();
-    assert!((sol.x_final[0] - 1.0).abs() < 1e-8 && sol.x_final[1].abs() < 1e-8, "{:?}", sol.x_final);
+    assert!(
+        (sol.x_final[0] - 1.0).abs() < 1e-8 && sol.x_final[1].abs() < 1e-8,
+        "{:?}",
+        sol.x_final
+    );
 }
 
 fn crossing_events() -> Vec<Event<'static>> {
@@ -196,19 +247,35 @@ fn events_are_located_on_the_dense_output() {
     let span = (0.0, 10.0);
     let x0 = [1.0, 0.0];
     let sols = [
-        Dop853::new(opts).solve(&sys, &[1.0], span, &x0, Output::Final, &ev).unwrap(),
-        Dopri5::new(opts).solve(&sys, &[1.0], span, &x0, Output::Final, &ev).unwrap(),
-        Radau5::new(opts).solve_with_jacobian(&sys, &[1.0], span, &x0, Output::Final, &ev).unwrap(),
-        Rk4::new(2000).solve(&sys, &[1.0], span, &x0, Output::Final, &ev).unwrap(),
+        Dop853::new(opts)
+            .solve(&sys, &[1.0], span, &x0, Output::Final, &ev)
+            .unwrap(),
+        Dopri5::new(opts)
+            .solve(&sys, &[1.0], span, &x0, Output::Final, &ev)
+            .unwrap(),
+        Radau5::new(opts)
+            .solve_with_jacobian(&sys, &[1.0], span, &x0, Output::Final, &ev)
+            .unwrap(),
+        Rk4::new(2000)
+            .solve(&sys, &[1.0], span, &x0, Output::Final, &ev)
+            .unwrap(),
     ];
     for (m, sol) in sols.iter().enumerate() {
         // RK4 with h = 5e-3: global error ~ h^4 and a cubic Hermite interpolant.
         let tol = if m == 3 { 1e-8 } else { 1e-9 };
-        let zeros: Vec<f64> = sol.events.iter().filter(|h| h.event == 0).map(|h| h.t).collect();
+        let zeros: Vec<f64> = sol
+            .events
+            .iter()
+            .filter(|h| h.event == 0)
+            .map(|h| h.t)
+            .collect();
         assert_eq!(zeros.len(), 3, "{zeros:?}"); // pi/2, 3pi/2, 5pi/2 < 10 < 7pi/2
         for (k, t) in zeros.iter().enumerate() {
             let exact = std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::PI;
-            assert!((t - exact).abs() < tol, "method {m}: event at {t}, exact {exact}");
+            assert!(
+                (t - exact).abs() < tol,
+                "method {m}: event at {t}, exact {exact}"
+            );
         }
         let rises: Vec<&_> = sol.events.iter().filter(|h| h.event == 1).collect();
         assert_eq!(rises.len(), 1);
@@ -231,7 +298,11 @@ fn terminal_event_stops_the_integration() {
         .unwrap();
     let exact = (1.0 / x0 - 1.0f64).ln() / r;
     assert_eq!(sol.stopped_by, Some(0));
-    assert!((sol.t_final - exact).abs() < 1e-9, "{} vs {exact}", sol.t_final);
+    assert!(
+        (sol.t_final - exact).abs() < 1e-9,
+        "{} vs {exact}",
+        sol.t_final
+    );
     assert!((sol.x_final[0] - 0.5).abs() < 1e-12);
     // Output stops at the event: samples only up to t_final.
     assert!(sol.t.iter().all(|&t| t <= sol.t_final));
@@ -285,7 +356,8 @@ impl Dynamics for SqrtWall {
 fn nan_in_the_derivative_is_a_typed_error() {
     let res = Dop853::default().solve(&SqrtWall, &[], (0.0, 5.0), &[0.0, 0.0], Output::Final, &[]);
     match res {
-        Err(OdeError::NonFiniteDerivative { t, state, .. }) | Err(OdeError::NonFiniteState { t, state, .. }) => {
+        Err(OdeError::NonFiniteDerivative { t, state, .. })
+        | Err(OdeError::NonFiniteState { t, state, .. }) => {
             assert_eq!(state, "gap_energy");
             assert!(t > 1.99 && t < 2.1, "t = {t}");
         }
@@ -300,13 +372,48 @@ fn too_many_steps_and_bad_input_are_errors() {
         max_steps: 10,
         ..OdeOptions::with_tolerances(1e-12, 1e-14)
     };
-    let err = Dop853::new(opts).solve(&sys, &[1.0], (0.0, 100.0), &[1.0, 0.0], Output::Final, &[]).unwrap_err();
-    assert!(matches!(err, OdeError::TooManySteps { max_steps: 10, .. }), "{err}");
-    let err = Dop853::default().solve(&sys, &[1.0, 2.0], (0.0, 1.0), &[1.0, 0.0], Output::Final, &[]).unwrap_err();
+    let err = Dop853::new(opts)
+        .solve(&sys, &[1.0], (0.0, 100.0), &[1.0, 0.0], Output::Final, &[])
+        .unwrap_err();
+    assert!(
+        matches!(err, OdeError::TooManySteps { max_steps: 10, .. }),
+        "{err}"
+    );
+    let err = Dop853::default()
+        .solve(
+            &sys,
+            &[1.0, 2.0],
+            (0.0, 1.0),
+            &[1.0, 0.0],
+            Output::Final,
+            &[],
+        )
+        .unwrap_err();
     assert!(err.to_string().contains("omega"), "{err}");
-    let err = Dop853::default().solve(&sys, &[1.0], (0.0, 1.0), &[f64::NAN, 0.0], Output::Final, &[]).unwrap_err();
-    assert!(matches!(err, OdeError::NonFiniteState { ref state, .. } if state == "y"), "{err}");
-    let err = Dop853::default().solve(&sys, &[1.0], (0.0, 1.0), &[1.0, 0.0], Output::At(&[0.5, 2.0]), &[]).unwrap_err();
+    let err = Dop853::default()
+        .solve(
+            &sys,
+            &[1.0],
+            (0.0, 1.0),
+            &[f64::NAN, 0.0],
+            Output::Final,
+            &[],
+        )
+        .unwrap_err();
+    assert!(
+        matches!(err, OdeError::NonFiniteState { ref state, .. } if state == "y"),
+        "{err}"
+    );
+    let err = Dop853::default()
+        .solve(
+            &sys,
+            &[1.0],
+            (0.0, 1.0),
+            &[1.0, 0.0],
+            Output::At(&[0.5, 2.0]),
+            &[],
+        )
+        .unwrap_err();
     assert!(matches!(err, OdeError::InvalidInput { .. }), "{err}");
     let err = Dop853::new(OdeOptions::with_tolerances(-1.0, 0.0))
         .solve(&sys, &[1.0], (0.0, 1.0), &[1.0, 0.0], Output::Final, &[])
@@ -325,7 +432,11 @@ fn tighter_tolerance_means_more_steps_and_smaller_error() {
             .solve(&sys, &[2.0], (0.0, 10.0), &x0, Output::Final, &[])
             .unwrap();
         let err = (sol.x_final[0] - e[0]).abs();
-        assert!(sol.stats.steps > last.0 && err < last.1, "rtol {rtol}: {} steps, err {err:e}", sol.stats.steps);
+        assert!(
+            sol.stats.steps > last.0 && err < last.1,
+            "rtol {rtol}: {} steps, err {err:e}",
+            sol.stats.steps
+        );
         last = (sol.stats.steps, err);
     }
 }

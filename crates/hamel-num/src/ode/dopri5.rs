@@ -3,6 +3,9 @@
 //! Dormand & Prince, J. Comput. Appl. Math. 6 (1980) 19–26; dense output from Shampine,
 //! Math. Comp. 46 (1986) 135–150 (the same coefficients as SciPy's `RK45`).
 
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
+
 use super::driver::{error_norm, integrate, Attempt, OdeRhs, Stepper, SysRhs, SysRhsJac};
 use super::{validate, Event, Integrator, OdeError, OdeOptions, OdeStats, Output, Solution};
 use crate::dynamics::{Dynamics, Jacobian};
@@ -27,10 +30,29 @@ const A: [[f64; 5]; 6] = [
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+    ],
 ];
-const B: [f64; 6] = [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0];
+const B: [f64; 6] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+];
 const E: [f64; 7] = [
     -71.0 / 57600.0,
     0.0,
@@ -42,13 +64,43 @@ const E: [f64; 7] = [
 ];
 /// Dense-output polynomial coefficients (stage j, power r+1 of theta).
 const P: [[f64; 4]; 7] = [
-    [1.0, -8048581381.0 / 2820520608.0, 8663915743.0 / 2820520608.0, -12715105075.0 / 11282082432.0],
+    [
+        1.0,
+        -8048581381.0 / 2820520608.0,
+        8663915743.0 / 2820520608.0,
+        -12715105075.0 / 11282082432.0,
+    ],
     [0.0, 0.0, 0.0, 0.0],
-    [0.0, 131558114200.0 / 32700410799.0, -68118460800.0 / 10900136933.0, 87487479700.0 / 32700410799.0],
-    [0.0, -1754552775.0 / 470086768.0, 14199869525.0 / 1410260304.0, -10690763975.0 / 1880347072.0],
-    [0.0, 127303824393.0 / 49829197408.0, -318862633887.0 / 49829197408.0, 701980252875.0 / 199316789632.0],
-    [0.0, -282668133.0 / 205662961.0, 2019193451.0 / 616988883.0, -1453857185.0 / 822651844.0],
-    [0.0, 40617522.0 / 29380423.0, -110615467.0 / 29380423.0, 69997945.0 / 29380423.0],
+    [
+        0.0,
+        131558114200.0 / 32700410799.0,
+        -68118460800.0 / 10900136933.0,
+        87487479700.0 / 32700410799.0,
+    ],
+    [
+        0.0,
+        -1754552775.0 / 470086768.0,
+        14199869525.0 / 1410260304.0,
+        -10690763975.0 / 1880347072.0,
+    ],
+    [
+        0.0,
+        127303824393.0 / 49829197408.0,
+        -318862633887.0 / 49829197408.0,
+        701980252875.0 / 199316789632.0,
+    ],
+    [
+        0.0,
+        -282668133.0 / 205662961.0,
+        2019193451.0 / 616988883.0,
+        -1453857185.0 / 822651844.0,
+    ],
+    [
+        0.0,
+        40617522.0 / 29380423.0,
+        -110615467.0 / 29380423.0,
+        69997945.0 / 29380423.0,
+    ],
 ];
 
 /// DOPRI5 work arrays.
@@ -128,7 +180,16 @@ impl Stepper for Dopri5Stepper {
         Ok(Attempt::Error(err))
     }
 
-    fn prepare_dense<R: OdeRhs>(&mut self, _rhs: &mut R, _t: f64, _x: &[f64], _f: &[f64], h: f64, _x_new: &[f64], _f_new: &[f64]) {
+    fn prepare_dense<R: OdeRhs>(
+        &mut self,
+        _rhs: &mut R,
+        _t: f64,
+        _x: &[f64],
+        _f: &[f64],
+        h: f64,
+        _x_new: &[f64],
+        _f_new: &[f64],
+    ) {
         let n = self.n;
         self.h = h;
         for r in 0..4 {
@@ -174,7 +235,16 @@ impl Integrator for Dopri5 {
     ) -> Result<Solution, OdeError> {
         validate(sys, p, t_span, x0, &self.options)?;
         let mut st = Dopri5Stepper::new(sys.nstates());
-        integrate(&mut st, &mut SysRhs::new(sys, p), t_span, x0, output, events, &self.options, 0)
+        integrate(
+            &mut st,
+            &mut SysRhs::new(sys, p),
+            t_span,
+            x0,
+            output,
+            events,
+            &self.options,
+            0,
+        )
     }
 
     fn solve_with_jacobian<D: Jacobian + ?Sized>(
@@ -188,6 +258,15 @@ impl Integrator for Dopri5 {
     ) -> Result<Solution, OdeError> {
         validate(sys, p, t_span, x0, &self.options)?;
         let mut st = Dopri5Stepper::new(sys.nstates());
-        integrate(&mut st, &mut SysRhsJac(SysRhs::new(sys, p)), t_span, x0, output, events, &self.options, 0)
+        integrate(
+            &mut st,
+            &mut SysRhsJac(SysRhs::new(sys, p)),
+            t_span,
+            x0,
+            output,
+            events,
+            &self.options,
+            0,
+        )
     }
 }

@@ -1,6 +1,9 @@
 //! The step loop shared by every method: step-size control, output sampling from the dense
 //! output, event location and divergence checks.
 
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
+
 use super::{Crossing, Event, EventHit, OdeError, OdeOptions, OdeStats, Output, Solution};
 use crate::dynamics::{Dynamics, Jacobian};
 
@@ -12,7 +15,15 @@ pub(crate) trait OdeRhs {
     fn nfev(&self) -> usize;
     fn njev(&self) -> usize;
     /// Jacobian `∂f/∂x` row-major into `jac`; `f0 = f(t, x)`. Forward differences by default.
-    fn jacobian(&mut self, t: f64, x: &[f64], f0: &[f64], jac: &mut [f64], xw: &mut [f64], fw: &mut [f64]) {
+    fn jacobian(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        f0: &[f64],
+        jac: &mut [f64],
+        xw: &mut [f64],
+        fw: &mut [f64],
+    ) {
         let n = self.n();
         xw.copy_from_slice(x);
         for j in 0..n {
@@ -97,7 +108,15 @@ impl<D: Jacobian + ?Sized> OdeRhs for SysRhsJac<'_, D> {
     fn njev(&self) -> usize {
         self.0.njev
     }
-    fn jacobian(&mut self, t: f64, x: &[f64], _f0: &[f64], jac: &mut [f64], _xw: &mut [f64], _fw: &mut [f64]) {
+    fn jacobian(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        _f0: &[f64],
+        jac: &mut [f64],
+        _xw: &mut [f64],
+        _fw: &mut [f64],
+    ) {
         self.0.njev += 1;
         self.0.sys.jacobian_into(t, x, self.0.p, jac);
     }
@@ -142,7 +161,16 @@ pub(crate) trait Stepper {
 
     /// Prepare the dense interpolant on the step just accepted.
     #[allow(clippy::too_many_arguments)]
-    fn prepare_dense<R: OdeRhs>(&mut self, rhs: &mut R, t: f64, x: &[f64], f: &[f64], h: f64, x_new: &[f64], f_new: &[f64]);
+    fn prepare_dense<R: OdeRhs>(
+        &mut self,
+        rhs: &mut R,
+        t: f64,
+        x: &[f64],
+        f: &[f64],
+        h: f64,
+        x_new: &[f64],
+        f_new: &[f64],
+    );
 
     /// State at `t + theta h` (`theta` in [0, 1]) on the prepared step.
     fn dense(&self, theta: f64, x: &[f64], out: &mut [f64]);
@@ -170,7 +198,18 @@ fn rms(v: impl Iterator<Item = f64>, n: usize) -> f64 {
 }
 
 /// Hairer's automatic first step (Solving ODEs I, II.4).
-fn initial_step<R: OdeRhs>(rhs: &mut R, t0: f64, x0: &[f64], f0: &[f64], dir: f64, order: f64, opts: &OdeOptions, w: &mut [f64], fw: &mut [f64]) -> f64 {
+#[allow(clippy::too_many_arguments)]
+fn initial_step<R: OdeRhs>(
+    rhs: &mut R,
+    t0: f64,
+    x0: &[f64],
+    f0: &[f64],
+    dir: f64,
+    order: f64,
+    opts: &OdeOptions,
+    w: &mut [f64],
+    fw: &mut [f64],
+) -> f64 {
     let n = x0.len();
     if n == 0 {
         return 1.0;
@@ -178,7 +217,11 @@ fn initial_step<R: OdeRhs>(rhs: &mut R, t0: f64, x0: &[f64], f0: &[f64], dir: f6
     let sc = |i: usize| opts.atol + opts.rtol * x0[i].abs();
     let d0 = rms((0..n).map(|i| x0[i] / sc(i)), n);
     let d1 = rms((0..n).map(|i| f0[i] / sc(i)), n);
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
     let h0 = h0.min(opts.h_max);
     for i in 0..n {
         w[i] = x0[i] + dir * h0 * f0[i];
@@ -200,7 +243,16 @@ fn initial_step<R: OdeRhs>(rhs: &mut R, t0: f64, x0: &[f64], f0: &[f64], dir: f6
 
 /// Locate the zero of `g` on the dense output of the current step (Illinois false position).
 #[allow(clippy::too_many_arguments)]
-fn locate<S: Stepper>(st: &S, ev: &Event<'_>, t: f64, h: f64, x: &[f64], mut ga: f64, mut gb: f64, buf: &mut [f64]) -> f64 {
+fn locate<S: Stepper>(
+    st: &S,
+    ev: &Event<'_>,
+    t: f64,
+    h: f64,
+    x: &[f64],
+    mut ga: f64,
+    mut gb: f64,
+    buf: &mut [f64],
+) -> f64 {
     let (mut a, mut b) = (0.0f64, 1.0f64);
     let tol = 4.0 * f64::EPSILON * (t.abs() + h.abs()).max(1e-300) / h.abs();
     let mut side = 0i32;
@@ -320,7 +372,17 @@ pub(crate) fn integrate<S: Stepper, R: OdeRhs>(
     } else {
         dir * match opts.h0 {
             Some(h0) => h0,
-            None => initial_step(rhs, t, &x, &f, dir, S::ERROR_ORDER, opts, &mut buf, &mut buf2),
+            None => initial_step(
+                rhs,
+                t,
+                &x,
+                &f,
+                dir,
+                S::ERROR_ORDER,
+                opts,
+                &mut buf,
+                &mut buf2,
+            ),
         }
     };
     let mut attempts = 0usize;
@@ -438,7 +500,11 @@ pub(crate) fn integrate<S: Stepper, R: OdeRhs>(
                         st.prepare_dense(rhs, t, &x, &f, h, &x_new, &f_new);
                         dense_ready = true;
                     }
-                    let theta = if gb == 0.0 { 1.0 } else { locate(st, ev, t, h, &x, ga, gb, &mut buf) };
+                    let theta = if gb == 0.0 {
+                        1.0
+                    } else {
+                        locate(st, ev, t, h, &x, ga, gb, &mut buf)
+                    };
                     hits.push((theta, k, rising));
                 }
             }
@@ -446,7 +512,11 @@ pub(crate) fn integrate<S: Stepper, R: OdeRhs>(
             for &(theta, k, rising) in &hits {
                 st.dense(theta, &x, &mut buf);
                 let te = if theta == 1.0 { t_new } else { t + theta * h };
-                let xe = if theta == 1.0 { x_new.clone() } else { buf.clone() };
+                let xe = if theta == 1.0 {
+                    x_new.clone()
+                } else {
+                    buf.clone()
+                };
                 sol.events.push(EventHit {
                     event: k,
                     t: te,
@@ -542,7 +612,12 @@ fn libm_next(t: f64) -> f64 {
 /// Weighted RMS norm of `e` with scale `atol + rtol max(|x|, |x_new|)`; returns the norm and
 /// the index of the largest scaled component.
 #[inline]
-pub(crate) fn error_norm(e: impl Fn(usize) -> f64, x: &[f64], x_new: &[f64], opts: &OdeOptions) -> (f64, usize) {
+pub(crate) fn error_norm(
+    e: impl Fn(usize) -> f64,
+    x: &[f64],
+    x_new: &[f64],
+    opts: &OdeOptions,
+) -> (f64, usize) {
     let n = x.len();
     let mut s = 0.0;
     let mut worst = (0usize, 0.0f64);

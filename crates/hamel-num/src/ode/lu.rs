@@ -1,5 +1,8 @@
 //! A small dense LU factorisation with partial pivoting (row-major, in place, no allocation).
 
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
+
 /// Factor the row-major `n × n` matrix `a` in place as `P A = L U`.
 /// Returns `false` if a pivot is zero or non-finite (singular matrix).
 pub(crate) fn lu_factor(a: &mut [f64], n: usize, piv: &mut [usize]) -> bool {
@@ -67,7 +70,9 @@ mod tests {
         // A needs a row swap (zero leading pivot); x = [1, 2, 3].
         let a0 = [0.0, 2.0, 1.0, 1.0, 1.0, 1.0, 4.0, -1.0, 2.0];
         let x = [1.0, 2.0, 3.0];
-        let mut b: Vec<f64> = (0..3).map(|i| (0..3).map(|j| a0[i * 3 + j] * x[j]).sum()).collect();
+        let mut b: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|j| a0[i * 3 + j] * x[j]).sum())
+            .collect();
         let mut a = a0;
         let mut piv = [0; 3];
         assert!(lu_factor(&mut a, 3, &mut piv));

@@ -19,6 +19,9 @@
 //! The step loops allocate nothing: all work arrays live in the integrator's workspace,
 //! allocated once per call.
 
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
+
 pub(crate) mod dop853;
 mod dopri5;
 pub(crate) mod driver;
@@ -107,12 +110,15 @@ pub enum Crossing {
     Both,
 }
 
+/// An event function `g(t, x)` (t in s, x the state).
+pub type EventFn<'a> = Box<dyn Fn(f64, &[f64]) -> f64 + 'a>;
+
 /// A scalar event function `g(t, x)`; the integrator locates its zeros.
 pub struct Event<'a> {
     /// Name used in results.
     pub name: String,
     /// The event function.
-    pub g: Box<dyn Fn(f64, &[f64]) -> f64 + 'a>,
+    pub g: EventFn<'a>,
     /// Which crossings count.
     pub crossing: Crossing,
     /// Stop the integration at the first counted crossing.
@@ -284,8 +290,7 @@ pub(crate) fn validate<D: Dynamics + ?Sized>(
             t_span.0, t_span.1
         ));
     }
-    if !(opts.rtol > 0.0 && opts.rtol.is_finite() && opts.atol >= 0.0 && opts.atol.is_finite())
-    {
+    if !(opts.rtol > 0.0 && opts.rtol.is_finite() && opts.atol >= 0.0 && opts.atol.is_finite()) {
         return bad(format!(
             "tolerances must be rtol > 0, atol >= 0 (got rtol = {}, atol = {})",
             opts.rtol, opts.atol

@@ -6,6 +6,9 @@
 //! dense output. The `3n × 3n` Newton matrix is factored directly with a dense LU (no complex
 //! transformation): fine for the small systems of flight mechanics.
 
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
+
 use super::driver::{integrate, Attempt, OdeRhs, Stepper, SysRhs, SysRhsJac};
 use super::lu::{lu_factor, lu_solve};
 use super::{validate, Event, Integrator, OdeError, OdeOptions, OdeStats, Output, Solution};
@@ -33,8 +36,16 @@ const NEWTON_MAXITER: usize = 7;
 fn tableau() -> ([f64; 3], [[f64; 3]; 3]) {
     let c = [(4.0 - S6) / 10.0, (4.0 + S6) / 10.0, 1.0];
     let a = [
-        [(88.0 - 7.0 * S6) / 360.0, (296.0 - 169.0 * S6) / 1800.0, (-2.0 + 3.0 * S6) / 225.0],
-        [(296.0 + 169.0 * S6) / 1800.0, (88.0 + 7.0 * S6) / 360.0, (-2.0 - 3.0 * S6) / 225.0],
+        [
+            (88.0 - 7.0 * S6) / 360.0,
+            (296.0 - 169.0 * S6) / 1800.0,
+            (-2.0 + 3.0 * S6) / 225.0,
+        ],
+        [
+            (296.0 + 169.0 * S6) / 1800.0,
+            (88.0 + 7.0 * S6) / 360.0,
+            (-2.0 - 3.0 * S6) / 225.0,
+        ],
         [(16.0 - S6) / 36.0, (16.0 + S6) / 36.0, 1.0 / 9.0],
     ];
     (c, a)
@@ -95,7 +106,11 @@ impl Radau5Stepper {
             n,
             c,
             a,
-            e: [(-13.0 - 7.0 * S6) / 3.0, (-13.0 + 7.0 * S6) / 3.0, -1.0 / 3.0],
+            e: [
+                (-13.0 - 7.0 * S6) / 3.0,
+                (-13.0 + 7.0 * S6) / 3.0,
+                -1.0 / 3.0,
+            ],
             mu: mu_real(),
             jac: vec![0.0; n * n],
             jac_fresh: false,
@@ -123,7 +138,12 @@ impl Radau5Stepper {
         if m == 0 {
             return 0.0;
         }
-        (v.iter().enumerate().map(|(k, e)| (e / scale(k % n)).powi(2)).sum::<f64>() / m as f64).sqrt()
+        (v.iter()
+            .enumerate()
+            .map(|(k, e)| (e / scale(k % n)).powi(2))
+            .sum::<f64>()
+            / m as f64)
+            .sqrt()
     }
 }
 
@@ -170,7 +190,9 @@ impl Stepper for Radau5Stepper {
             }
         }
         stats.lu_decompositions += 2;
-        if !lu_factor(&mut self.big, m, &mut self.piv_big) || !lu_factor(&mut self.small, n, &mut self.piv_small) {
+        if !lu_factor(&mut self.big, m, &mut self.piv_big)
+            || !lu_factor(&mut self.small, n, &mut self.piv_small)
+        {
             return Ok(Attempt::Failed);
         }
         // Starting guess: extrapolate the previous collocation polynomial.
@@ -236,7 +258,9 @@ impl Stepper for Radau5Stepper {
             x_new[r] = x[r] + self.z[2 * n + r];
         }
         // Error estimate: (h/mu) (I - (h/mu) J)^-1 (f + (e · Z)/h).
-        let ze = |r: usize, z: &[f64]| (self.e[0] * z[r] + self.e[1] * z[n + r] + self.e[2] * z[2 * n + r]) / h;
+        let ze = |r: usize, z: &[f64]| {
+            (self.e[0] * z[r] + self.e[1] * z[n + r] + self.e[2] * z[2 * n + r]) / h
+        };
         for r in 0..n {
             self.v[r] = f[r] + ze(r, &self.z);
         }
@@ -257,7 +281,11 @@ impl Stepper for Radau5Stepper {
             err = Self::scaled_norm(&self.v, sc, n);
         }
         self.worst = (0..n)
-            .max_by(|&a, &b| (self.v[a] / sc(a)).abs().total_cmp(&(self.v[b] / sc(b)).abs()))
+            .max_by(|&a, &b| {
+                (self.v[a] / sc(a))
+                    .abs()
+                    .total_cmp(&(self.v[b] / sc(b)).abs())
+            })
             .unwrap_or(0);
         rhs.eval(t + h, x_new, f_new);
         Ok(Attempt::Error(err))
@@ -270,18 +298,32 @@ impl Stepper for Radau5Stepper {
         self.jac_fresh = false;
     }
 
-    fn prepare_dense<R: OdeRhs>(&mut self, _rhs: &mut R, _t: f64, _x: &[f64], _f: &[f64], _h: f64, _x_new: &[f64], _f_new: &[f64]) {}
+    fn prepare_dense<R: OdeRhs>(
+        &mut self,
+        _rhs: &mut R,
+        _t: f64,
+        _x: &[f64],
+        _f: &[f64],
+        _h: f64,
+        _x_new: &[f64],
+        _f_new: &[f64],
+    ) {
+    }
 
     fn dense(&self, theta: f64, x: &[f64], out: &mut [f64]) {
         let n = self.n;
         let l = lagrange(&self.c, theta);
         for r in 0..n {
-            out[r] = x[r] + l[0] * self.z_prev[r] + l[1] * self.z_prev[n + r] + l[2] * self.z_prev[2 * n + r];
+            out[r] = x[r]
+                + l[0] * self.z_prev[r]
+                + l[1] * self.z_prev[n + r]
+                + l[2] * self.z_prev[2 * n + r];
         }
     }
 
     fn factor(&self, err: f64) -> f64 {
-        let safety = 0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + self.n_iter) as f64;
+        let safety =
+            0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + self.n_iter) as f64;
         if err == 0.0 {
             10.0
         } else {
@@ -310,7 +352,16 @@ impl Integrator for Radau5 {
     ) -> Result<Solution, OdeError> {
         validate(sys, p, t_span, x0, &self.options)?;
         let mut st = Radau5Stepper::new(sys.nstates());
-        integrate(&mut st, &mut SysRhs::new(sys, p), t_span, x0, output, events, &self.options, 0)
+        integrate(
+            &mut st,
+            &mut SysRhs::new(sys, p),
+            t_span,
+            x0,
+            output,
+            events,
+            &self.options,
+            0,
+        )
     }
 
     fn solve_with_jacobian<D: Jacobian + ?Sized>(
@@ -324,6 +375,15 @@ impl Integrator for Radau5 {
     ) -> Result<Solution, OdeError> {
         validate(sys, p, t_span, x0, &self.options)?;
         let mut st = Radau5Stepper::new(sys.nstates());
-        integrate(&mut st, &mut SysRhsJac(SysRhs::new(sys, p)), t_span, x0, output, events, &self.options, 0)
+        integrate(
+            &mut st,
+            &mut SysRhsJac(SysRhs::new(sys, p)),
+            t_span,
+            x0,
+            output,
+            events,
+            &self.options,
+            0,
+        )
     }
 }

@@ -1,5 +1,8 @@
 //! Classical fixed-step Runge–Kutta of order 4, with cubic Hermite dense output.
 
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
+
 use super::driver::{integrate, Attempt, OdeRhs, Stepper, SysRhs};
 use super::{validate, Event, Integrator, OdeError, OdeOptions, OdeStats, Output, Solution};
 use crate::dynamics::Dynamics;
@@ -92,7 +95,16 @@ impl Stepper for Rk4Stepper {
         Ok(Attempt::Error(0.0))
     }
 
-    fn prepare_dense<R: OdeRhs>(&mut self, _rhs: &mut R, _t: f64, _x: &[f64], f: &[f64], h: f64, x_new: &[f64], f_new: &[f64]) {
+    fn prepare_dense<R: OdeRhs>(
+        &mut self,
+        _rhs: &mut R,
+        _t: f64,
+        _x: &[f64],
+        f: &[f64],
+        h: f64,
+        x_new: &[f64],
+        f_new: &[f64],
+    ) {
         self.h = h;
         self.x_new.copy_from_slice(x_new);
         self.f_old.copy_from_slice(f);
@@ -106,7 +118,10 @@ impl Stepper for Rk4Stepper {
         let h01 = s * s * (3.0 - 2.0 * s);
         let h11 = s * s * (s - 1.0);
         for i in 0..self.n {
-            out[i] = h00 * x[i] + h10 * self.h * self.f_old[i] + h01 * self.x_new[i] + h11 * self.h * self.f_new[i];
+            out[i] = h00 * x[i]
+                + h10 * self.h * self.f_old[i]
+                + h01 * self.x_new[i]
+                + h11 * self.h * self.f_new[i];
         }
     }
 }
@@ -132,6 +147,15 @@ impl Integrator for Rk4 {
             });
         }
         let mut st = Rk4Stepper::new(sys.nstates());
-        integrate(&mut st, &mut SysRhs::new(sys, p), t_span, x0, output, events, &self.options, self.steps)
+        integrate(
+            &mut st,
+            &mut SysRhs::new(sys, p),
+            t_span,
+            x0,
+            output,
+            events,
+            &self.options,
+            self.steps,
+        )
     }
 }
