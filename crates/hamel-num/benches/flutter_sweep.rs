@@ -7,6 +7,9 @@
 //!
 //! Run: `cargo bench -p hamel-num --bench flutter_sweep`
 
+// index loops mirror the matrix formulas being checked
+#![allow(clippy::needless_range_loop)]
+
 #[path = "../tests/lin_models/mod.rs"]
 mod lin_models;
 
@@ -14,7 +17,9 @@ use faer::Par;
 use hamel_num::linalg::{eigenvalues, HessenbergQr};
 use hamel_num::linearize::LinearizeOptions;
 use hamel_num::modes::eigenvalue_order;
-use hamel_num::sweep::{eigenvalue_sweep, eigenvalue_sweep_of_matrix, modes_sweep, ModesSweepOptions, ParamRange};
+use hamel_num::sweep::{
+    eigenvalue_sweep, eigenvalue_sweep_of_matrix, modes_sweep, ModesSweepOptions, ParamRange,
+};
 use lin_models::{Aero, TypicalSection};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -22,22 +27,61 @@ use std::time::Instant;
 const N: usize = 10_000;
 const RUNS: usize = 7;
 
-/// Median, min, max wall time (ms) of `RUNS` runs after one warm-up; returns the last result too.
-fn time<T>(mut f: impl FnMut() -> T) -> (f64, f64, f64, T) {
+/// CPU time (ns) of all threads of this process so far, from /proc/self/task/*/schedstat
+/// (Linux); `None` elsewhere. Threads that have exited are not counted, so it is read around
+/// runs whose workers (the rayon pool) stay alive.
+fn cpu_ns() -> Option<u64> {
+    let mut total = 0u64;
+    for e in std::fs::read_dir("/proc/self/task").ok()? {
+        let p = e.ok()?.path().join("schedstat");
+        let s = std::fs::read_to_string(p).ok()?;
+        total += s.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(total)
+}
+
+struct Timing {
+    wall_med: f64,
+    wall_min: f64,
+    wall_max: f64,
+    /// CPU time (all threads) median, ms.
+    cpu_med: Option<f64>,
+}
+
+/// Median, min, max wall time (ms) and median CPU time of `RUNS` runs after one warm-up.
+fn time<T>(mut f: impl FnMut() -> T) -> (Timing, T) {
     let mut out = f();
     let mut ts = Vec::with_capacity(RUNS);
+    let mut cs = Vec::with_capacity(RUNS);
     for _ in 0..RUNS {
+        let c0 = cpu_ns();
         let t0 = Instant::now();
         out = f();
         ts.push(t0.elapsed().as_secs_f64() * 1e3);
+        if let (Some(a), Some(b)) = (c0, cpu_ns()) {
+            cs.push((b - a) as f64 * 1e-6);
+        }
     }
     ts.sort_by(f64::total_cmp);
-    (ts[RUNS / 2], ts[0], ts[RUNS - 1], out)
+    cs.sort_by(f64::total_cmp);
+    let cpu_med = (cs.len() == RUNS).then(|| cs[RUNS / 2]);
+    (
+        Timing {
+            wall_med: ts[RUNS / 2],
+            wall_min: ts[0],
+            wall_max: ts[RUNS - 1],
+            cpu_med,
+        },
+        out,
+    )
 }
 
 /// First airspeed with max Re λ > 0, and the linear interpolation of max Re between brackets.
 fn flutter_point(us: &[f64], growth: &[f64]) -> (f64, f64) {
-    let i = growth.iter().position(|&g| g > 0.0).expect("flutter inside the sweep");
+    let i = growth
+        .iter()
+        .position(|&g| g > 0.0)
+        .expect("flutter inside the sweep");
     let (u0, u1, r0, r1) = (us[i - 1], us[i], growth[i - 1], growth[i]);
     (us[i], u0 - r0 * (u1 - u0) / (r1 - r0))
 }
@@ -47,34 +91,39 @@ fn main() {
     let range = ParamRange::new(4.0 / N as f64, 4.0, N);
     let us = range.values();
     let threads = rayon::current_num_threads();
-    let mut rows: Vec<(String, f64, f64, f64, Option<(f64, f64)>)> = Vec::new();
+    let mut rows: Vec<(String, Timing, (f64, f64))> = Vec::new();
 
     // 1. library fast path: A(U) written by a closure, Hessenberg–QR per point, rayon
-    let (med, lo, hi, s) = time(|| {
+    let (tm, s) = time(|| {
         eigenvalue_sweep_of_matrix("U", 4, &range, |u, a| ts.state_matrix(u, a), None).unwrap()
     });
     rows.push((
         format!("hamel eigenvalue_sweep_of_matrix (HQR, rayon x{threads})"),
-        med,
-        lo,
-        hi,
-        Some(flutter_point(&us, &s.max_growth_rate)),
+        tm,
+        (flutter_point(&us, &s.max_growth_rate)),
     ));
 
     // 2. through the Dynamics trait: central-difference A (8 rhs calls) + HQR, rayon
-    let (med, lo, hi, s) = time(|| {
-        eigenvalue_sweep(&ts, &[0.0; 4], &[0.0], "U", &range, &LinearizeOptions::default(), None).unwrap()
+    let (tm, s) = time(|| {
+        eigenvalue_sweep(
+            &ts,
+            &[0.0; 4],
+            &[0.0],
+            "U",
+            &range,
+            &LinearizeOptions::default(),
+            None,
+        )
+        .unwrap()
     });
     rows.push((
         format!("hamel eigenvalue_sweep over Dynamics (FD A + HQR, rayon x{threads})"),
-        med,
-        lo,
-        hi,
-        Some(flutter_point(&us, &s.max_growth_rate)),
+        tm,
+        (flutter_point(&us, &s.max_growth_rate)),
     ));
 
     // 3. HQR, single thread, one workspace
-    let (med, lo, hi, g) = time(|| {
+    let (tm, g) = time(|| {
         let mut qr = HessenbergQr::new(4);
         let (mut a, mut re, mut im) = ([0.0; 16], [0.0; 4], [0.0; 4]);
         us.iter()
@@ -85,10 +134,14 @@ fn main() {
             })
             .collect::<Vec<f64>>()
     });
-    rows.push(("hamel HessenbergQr loop (1 thread)".into(), med, lo, hi, Some(flutter_point(&us, &g))));
+    rows.push((
+        "hamel HessenbergQr loop (1 thread)".into(),
+        tm,
+        flutter_point(&us, &g),
+    ));
 
     // 4. in-process baseline: faer general eigenvalues, allocating per point, 1 thread
-    let (med, lo, hi, g) = time(|| {
+    let (tm, g) = time(|| {
         let mut a = [0.0; 16];
         us.iter()
             .map(|&u| {
@@ -99,10 +152,14 @@ fn main() {
             })
             .collect::<Vec<f64>>()
     });
-    rows.push(("baseline: faer evd_real per point, allocating (1 thread)".into(), med, lo, hi, Some(flutter_point(&us, &g))));
+    rows.push((
+        "baseline: faer evd_real per point, allocating (1 thread)".into(),
+        tm,
+        flutter_point(&us, &g),
+    ));
 
     // 5. faer per point under rayon (Par::Seq inside)
-    let (med, lo, hi, g) = time(|| {
+    let (tm, g) = time(|| {
         us.par_iter()
             .map(|&u| {
                 let mut a = [0.0; 16];
@@ -112,31 +169,75 @@ fn main() {
             })
             .collect::<Vec<f64>>()
     });
-    rows.push((format!("faer evd_real per point (rayon x{threads})"), med, lo, hi, Some(flutter_point(&us, &g))));
+    rows.push((
+        format!("faer evd_real per point (rayon x{threads})"),
+        tm,
+        flutter_point(&us, &g),
+    ));
 
     // 6. full modes (faer eigenvectors) + MAC tracking, rayon
-    let (med, lo, hi, m) = time(|| {
-        modes_sweep(&ts, &[0.0; 4], &[0.0], "U", &range, &ModesSweepOptions::default(), None).unwrap()
+    let (tm, m) = time(|| {
+        modes_sweep(
+            &ts,
+            &[0.0; 4],
+            &[0.0],
+            "U",
+            &range,
+            &ModesSweepOptions::default(),
+            None,
+        )
+        .unwrap()
     });
     let g: Vec<f64> = m.points.iter().map(|p| p.max_growth_rate).collect();
-    rows.push((format!("hamel modes_sweep (eigenvectors + tracking, rayon x{threads})"), med, lo, hi, Some(flutter_point(&us, &g))));
+    rows.push((
+        format!("hamel modes_sweep (eigenvectors + tracking, rayon x{threads})"),
+        tm,
+        flutter_point(&us, &g),
+    ));
 
     println!("Flutter sweep, 2-DOF quasi-steady typical section, {N} airspeeds, {RUNS} runs after 1 warm-up");
     println!();
-    println!("| variant | wall median (min-max) ms | per speed us | flutter U first unstable | interpolated |");
-    println!("|---|---|---|---|---|");
-    for (name, med, lo, hi, fp) in &rows {
-        let (f1, f2) = fp.map(|(a, b)| (format!("{a:.4}"), format!("{b:.4}"))).unwrap_or_default();
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "(machine: {threads} rayon threads; load average at the end: {})",
+        load.trim()
+    );
+    println!();
+    println!("| variant | wall median (min-max) ms | CPU median ms | per speed us (wall) | flutter U first unstable | interpolated |");
+    println!("|---|---|---|---|---|---|");
+    for (name, t, (f1, f2)) in &rows {
+        let cpu = t
+            .cpu_med
+            .map(|c| format!("{c:.2}"))
+            .unwrap_or_else(|| "-".into());
         println!(
-            "| {name} | {med:.2} ({lo:.2}-{hi:.2}) | {:.3} | {f1} | {f2} |",
-            med * 1e3 / N as f64
+            "| {name} | {:.2} ({:.2}-{:.2}) | {cpu} | {:.3} | {f1:.4} | {f2:.4} |",
+            t.wall_med,
+            t.wall_min,
+            t.wall_max,
+            t.wall_med * 1e3 / N as f64
         );
     }
-    for (name, med) in [
-        ("peer: batched_numpy (np.linalg.eig on a (10000,4,4) stack), BASELINE.md", 41.21),
-        ("peer: loop_numpy (np.linalg.eig per speed), BASELINE.md", 202.44),
-        ("peer: loop_scipy (scipy.linalg.eig per speed), BASELINE.md", 362.47),
+    for (name, med, cpu) in [
+        (
+            "peer: batched_numpy (np.linalg.eig on a (10000,4,4) stack), BASELINE.md",
+            41.21,
+            41.21,
+        ),
+        (
+            "peer: loop_numpy (np.linalg.eig per speed), BASELINE.md",
+            202.44,
+            202.39,
+        ),
+        (
+            "peer: loop_scipy (scipy.linalg.eig per speed), BASELINE.md",
+            362.47,
+            361.99,
+        ),
     ] {
-        println!("| {name} | {med:.2} | {:.3} | 0.9380 | 0.9376 |", med * 1e3 / N as f64);
+        println!(
+            "| {name} | {med:.2} | {cpu:.2} | {:.3} | 0.9380 | 0.9376 |",
+            med * 1e3 / N as f64
+        );
     }
 }

@@ -163,7 +163,9 @@ pub enum BoundaryError<E: std::error::Error + 'static> {
         #[source]
         source: E,
     },
-    #[error("stability metric channel {channel} is not finite ({metric}) at {parameter} = {value}")]
+    #[error(
+        "stability metric channel {channel} is not finite ({metric}) at {parameter} = {value}"
+    )]
     NonFinite {
         parameter: String,
         value: f64,
@@ -185,11 +187,12 @@ fn eval_checked<S: StabilityIndicator>(
     v: f64,
     out: &mut [f64],
 ) -> Result<(), BoundaryError<S::Error>> {
-    ind.evaluate(v, out).map_err(|source| BoundaryError::Metric {
-        parameter: ind.parameter_name(),
-        value: v,
-        source,
-    })?;
+    ind.evaluate(v, out)
+        .map_err(|source| BoundaryError::Metric {
+            parameter: ind.parameter_name(),
+            value: v,
+            source,
+        })?;
     if let Some(c) = out.iter().position(|m| !m.is_finite()) {
         return Err(BoundaryError::NonFinite {
             parameter: ind.parameter_name(),
@@ -344,11 +347,11 @@ pub fn find_boundaries<S: StabilityIndicator>(
     }
     // brackets (interval index, channel)
     let mut brackets = Vec::new();
-    for i in 0..xs.len() - 1 {
-        for c in 0..nc {
-            let (f0, f1) = (vals[i][c], vals[i + 1][c]);
-            // a zero sample belongs to the interval on its right only (counted once)
-            if (f0 >= 0.0) != (f1 >= 0.0) || (f0 == 0.0 && f1 != 0.0 && i == 0) {
+    for (i, pair) in vals.windows(2).enumerate() {
+        for (c, (&f0, &f1)) in pair[0].iter().zip(&pair[1]).enumerate() {
+            // zero counts as the unstable side, so a sample exactly on the boundary is
+            // bracketed once (by the interval where the sign actually changes)
+            if (f0 >= 0.0) != (f1 >= 0.0) {
                 brackets.push((i, c));
             }
         }
@@ -359,8 +362,8 @@ pub fn find_boundaries<S: StabilityIndicator>(
         .map(|&(i, c)| {
             let mut buf = vec![0.0; nc];
             let (f0, f1) = (vals[i][c], vals[i + 1][c]);
-            let r = brent(ind, c, xs[i], xs[i + 1], f0, f1, opts, &mut buf).and_then(
-                |(v, br, ev)| {
+            let r =
+                brent(ind, c, xs[i], xs[i + 1], f0, f1, opts, &mut buf).and_then(|(v, br, ev)| {
                     let cr = ind.classify(c, v).map_err(|source| BoundaryError::Metric {
                         parameter: ind.parameter_name(),
                         value: v,
@@ -379,8 +382,7 @@ pub fn find_boundaries<S: StabilityIndicator>(
                         bracket: br,
                         evaluations: ev,
                     })
-                },
-            );
+                });
             match r {
                 Ok(b) => Some(b),
                 Err(e) => {
@@ -397,7 +399,11 @@ pub fn find_boundaries<S: StabilityIndicator>(
         return Err(e);
     }
     let mut all: Vec<Boundary> = found.into_iter().flatten().collect();
-    all.sort_by(|a, b| a.value.total_cmp(&b.value).then(a.channels.cmp(&b.channels)));
+    all.sort_by(|a, b| {
+        a.value
+            .total_cmp(&b.value)
+            .then(a.channels.cmp(&b.channels))
+    });
     let mut merged: Vec<Boundary> = Vec::new();
     for b in all {
         if let Some(last) = merged.last_mut() {
@@ -508,7 +514,15 @@ impl<'a, D: Dynamics + ?Sized> LinearStability<'a, D> {
         p[self.index] = value;
         let mut a = vec![0.0; n * n];
         let mut fd = FdWorkspace::new(n);
-        state_matrix_fd_into(self.sys, 0.0, &self.x, &p, self.relative_step, &mut fd, &mut a)?;
+        state_matrix_fd_into(
+            self.sys,
+            0.0,
+            &self.x,
+            &p,
+            self.relative_step,
+            &mut fd,
+            &mut a,
+        )?;
         let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
         HessenbergQr::new(n).eigenvalues(&a, &mut re, &mut im)?;
         let mut l: Vec<c64> = (0..n).map(|k| c64::new(re[k], im[k])).collect();

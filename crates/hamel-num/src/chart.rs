@@ -137,7 +137,11 @@ impl Chart {
                 Edge::V(i, j) => ((i, j), (i, j + 1)),
             };
             let (v0, v1) = (g(i0, j0), g(i1, j1));
-            let s = if v0 == v1 { 0.5 } else { (v0 / (v0 - v1)).clamp(0.0, 1.0) };
+            let s = if v0 == v1 {
+                0.5
+            } else {
+                (v0 / (v0 - v1)).clamp(0.0, 1.0)
+            };
             let x = self.x[i0] + s * (self.x[i1] - self.x[i0]);
             let y = self.y[j0] + s * (self.y[j1] - self.y[j0]);
             [x, y]
@@ -199,10 +203,7 @@ impl Chart {
         let mut lines = Vec::new();
         let other = |k: usize, e: Edge| if segs[k].0 == e { segs[k].1 } else { segs[k].0 };
         let next_seg = |e: Edge, from: usize, used: &[bool]| -> Option<usize> {
-            at.get(&e)?
-                .iter()
-                .copied()
-                .find(|&k| k != from && !used[k])
+            at.get(&e)?.iter().copied().find(|&k| k != from && !used[k])
         };
         for start in 0..segs.len() {
             if used[start] {

@@ -84,9 +84,10 @@ pub struct Equilibrium {
 }
 
 fn max_abs(v: &[f64]) -> (f64, usize) {
-    v.iter()
-        .enumerate()
-        .fold((0.0, 0), |(m, k), (i, x)| if x.abs() > m { (x.abs(), i) } else { (m, k) })
+    v.iter().enumerate().fold(
+        (0.0, 0),
+        |(m, k), (i, x)| if x.abs() > m { (x.abs(), i) } else { (m, k) },
+    )
 }
 
 fn norm2sq(v: &[f64]) -> f64 {

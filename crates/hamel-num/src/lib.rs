@@ -6,15 +6,15 @@
 
 pub mod boundary;
 pub mod chart;
-pub mod equilibrium;
 pub mod dynamics;
+pub mod equilibrium;
 pub mod floquet;
-pub mod ode;
-pub mod test_systems;
 pub mod linalg;
 pub mod linearize;
 pub mod modes;
+pub mod ode;
 pub mod sweep;
+pub mod test_systems;
 pub mod track;
 
 pub use dynamics::{Dynamics, Jacobian, Periodic};

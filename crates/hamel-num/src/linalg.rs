@@ -54,7 +54,11 @@ pub enum LinalgError {
     /// A pivot of the LU factorisation is zero to working precision: column `column` is
     /// (numerically) a combination of the columns before it.
     #[error("matrix is singular to working precision: pivot {pivot:e} in column {column} (matrix scale {scale:e})")]
-    Singular { column: usize, pivot: f64, scale: f64 },
+    Singular {
+        column: usize,
+        pivot: f64,
+        scale: f64,
+    },
     /// An entry is NaN or infinite.
     #[error("matrix entry ({row}, {col}) is not finite ({value})")]
     NonFinite { row: usize, col: usize, value: f64 },
@@ -197,12 +201,10 @@ pub struct Eigen {
     pub vectors: Vec<Vec<c64>>,
 }
 
-fn evd_real_impl(
-    a: &[f64],
-    n: usize,
-    par: Par,
-    vectors: bool,
-) -> Result<(Vec<c64>, Option<Vec<Vec<c64>>>), LinalgError> {
+/// Eigenvalues and, when asked, eigenvectors (one `Vec` per eigenvalue).
+type EvdParts = (Vec<c64>, Option<Vec<Vec<c64>>>);
+
+fn evd_real_impl(a: &[f64], n: usize, par: Par, vectors: bool) -> Result<EvdParts, LinalgError> {
     use faer::linalg::evd::{evd_real, evd_scratch, ComputeEigenvectors};
     assert_eq!(a.len(), n * n, "eigen: matrix length");
     check_finite(a, n)?;
@@ -332,7 +334,10 @@ impl HessenbergQr {
     ) -> Result<(), LinalgError> {
         let n = self.n;
         assert_eq!(a.len(), n * n, "HessenbergQr: matrix length");
-        assert!(re.len() >= n && im.len() >= n, "HessenbergQr: output length");
+        assert!(
+            re.len() >= n && im.len() >= n,
+            "HessenbergQr: output length"
+        );
         check_finite(a, n)?;
         self.h.copy_from_slice(a);
         balance(&mut self.h, n);
@@ -514,7 +519,7 @@ fn hqr(
                     if its >= max_its {
                         return Err(LinalgError::EigenNoConvergence { n });
                     }
-                    if its > 0 && its % 10 == 0 {
+                    if its > 0 && its.is_multiple_of(10) {
                         // exceptional shift
                         t += x;
                         for i in 1..=nn {
@@ -543,7 +548,8 @@ fn hqr(
                             break;
                         }
                         let u = a!(m, m - 1).abs() * (q.abs() + r.abs());
-                        let v = p.abs() * (a!(m - 1, m - 1).abs() + z.abs() + a!(m + 1, m + 1).abs());
+                        let v =
+                            p.abs() * (a!(m - 1, m - 1).abs() + z.abs() + a!(m + 1, m + 1).abs());
                         if u + v == v {
                             break;
                         }

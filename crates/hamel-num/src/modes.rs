@@ -17,7 +17,8 @@
 //! an undamped oscillator is stable, not asymptotically).
 //!
 //! Ordering is deterministic: by `|λ|` ascending, then `Im λ` descending, then `Re λ` ascending
-//! (values compared after rounding to 12 significant digits, so round-off does not reorder).
+//! (values compared after rounding to 40 mantissa bits, ≈ 12 significant digits, so round-off
+//! does not reorder).
 
 use crate::dynamics::Dynamics;
 use crate::linalg::{eigen, Complex, DenseMatrix, LinalgError};
@@ -117,27 +118,41 @@ pub enum ModesError {
     #[error("state matrix: {0}")]
     Linalg(#[from] LinalgError),
     #[error("state matrix is {nrows}x{ncols}, expected square {n}x{n} for the {n} state names")]
-    Shape { nrows: usize, ncols: usize, n: usize },
+    Shape {
+        nrows: usize,
+        ncols: usize,
+        n: usize,
+    },
     #[error("invalid option {name} = {value}: expected finite and >= 0")]
     BadOption { name: &'static str, value: f64 },
 }
 
-fn round12(v: f64) -> f64 {
-    if v == 0.0 || !v.is_finite() {
+/// Round to 40 mantissa bits (≈ 12 significant digits) so round-off does not reorder ties.
+fn round40(v: f64) -> f64 {
+    if !v.is_finite() {
         return v;
     }
-    let e = v.abs().log10().floor() as i32 - 11;
-    let s = 10f64.powi(e);
-    (v / s).round() * s
+    let b = v.to_bits();
+    let r = f64::from_bits((b + (1 << 11)) & !((1u64 << 12) - 1));
+    if r.is_finite() {
+        r
+    } else {
+        v
+    }
+}
+
+/// Sort key of [`eigenvalue_order`]: `(|λ|, −Im λ, Re λ)`, each rounded to ≈ 12 digits.
+pub fn eigenvalue_key(l: c64) -> [f64; 3] {
+    [round40(l.norm()), -round40(l.im), round40(l.re)]
 }
 
 /// Deterministic total order on eigenvalues used throughout hamel-num (see module doc).
 pub fn eigenvalue_order(a: c64, b: c64) -> std::cmp::Ordering {
-    let ka = (round12(a.norm()), -round12(a.im), round12(a.re));
-    let kb = (round12(b.norm()), -round12(b.im), round12(b.re));
-    ka.0.total_cmp(&kb.0)
-        .then(ka.1.total_cmp(&kb.1))
-        .then(ka.2.total_cmp(&kb.2))
+    let (ka, kb) = (eigenvalue_key(a), eigenvalue_key(b));
+    ka[0]
+        .total_cmp(&kb[0])
+        .then(ka[1].total_cmp(&kb[1]))
+        .then(ka[2].total_cmp(&kb[2]))
 }
 
 /// Classify an eigenvalue with absolute stability tolerance `tol` and relative `real_tolerance`.

@@ -17,7 +17,9 @@ use crate::linearize::{
     check_point, resolve_params, state_matrix_fd_into, FdWorkspace, LinearizeError,
     LinearizeOptions,
 };
-use crate::modes::{eigenvalue_order, modes_of_matrix_par, ModesError, ModesOptions, ModesResult};
+use crate::modes::{
+    eigenvalue_key, eigenvalue_order, modes_of_matrix_par, ModesError, ModesOptions, ModesResult,
+};
 use crate::track::{match_modes, TrackOptions};
 use faer::{c64, Par};
 use rayon::prelude::*;
@@ -41,17 +43,9 @@ pub enum RangeError {
     #[error("range of `{name}` has count 0; give at least one point")]
     Empty { name: String },
     #[error("range of `{name}` has a non-finite end: start {start}, stop {stop}")]
-    NonFinite {
-        name: String,
-        start: f64,
-        stop: f64,
-    },
+    NonFinite { name: String, start: f64, stop: f64 },
     #[error("range of `{name}` must have start < stop, got start {start} >= stop {stop}")]
-    NotIncreasing {
-        name: String,
-        start: f64,
-        stop: f64,
-    },
+    NotIncreasing { name: String, start: f64, stop: f64 },
 }
 
 impl ParamRange {
@@ -197,6 +191,13 @@ pub enum PointError {
     Modes(#[from] ModesError),
 }
 
+fn key_less(a: &[f64; 3], b: &[f64; 3]) -> bool {
+    a[0].total_cmp(&b[0])
+        .then(a[1].total_cmp(&b[1]))
+        .then(a[2].total_cmp(&b[2]))
+        .is_lt()
+}
+
 struct EigWs {
     a: Vec<f64>,
     qr: HessenbergQr,
@@ -227,14 +228,81 @@ impl EigWs {
         for k in 0..n {
             self.buf[k] = c64::new(self.re[k], self.im[k]);
         }
-        self.buf.sort_by(|a, b| eigenvalue_order(*a, *b));
+        if n <= 16 {
+            // keys computed once per eigenvalue; insertion sort on the small block
+            let mut keys = [[0.0f64; 3]; 16];
+            for (key, l) in keys.iter_mut().zip(&self.buf) {
+                *key = eigenvalue_key(*l);
+            }
+            for i in 1..n {
+                let mut j = i;
+                while j > 0 && key_less(&keys[j], &keys[j - 1]) {
+                    keys.swap(j, j - 1);
+                    self.buf.swap(j, j - 1);
+                    j -= 1;
+                }
+            }
+        } else {
+            self.buf.sort_by(|a, b| eigenvalue_order(*a, *b));
+        }
         let mut mx = f64::NEG_INFINITY;
-        for k in 0..n {
-            out[k] = self.buf[k].into();
-            mx = mx.max(self.re[k]);
+        for (o, l) in out.iter_mut().zip(&self.buf) {
+            *o = (*l).into();
+            mx = mx.max(l.re);
         }
         Ok(mx)
     }
+}
+
+/// Run `f(workspace, index, value, out_chunk)` at every point in parallel, each point writing
+/// its `n` eigenvalues into its own chunk of one pre-allocated output (no per-point allocation).
+fn eigen_sweep_into<I, F>(
+    parameter: &str,
+    n: usize,
+    range: &ParamRange,
+    init: I,
+    f: F,
+    progress: Progress<'_>,
+) -> Result<EigenvalueSweep, SweepError<PointError>>
+where
+    I: Fn() -> EigWs + Sync + Send,
+    F: Fn(&mut EigWs, f64, &mut [Complex]) -> Result<f64, PointError> + Sync + Send,
+{
+    range.validate(parameter)?;
+    let total = range.count;
+    let mut eigenvalues = vec![Complex::default(); n * total];
+    let mut max_growth_rate = vec![0.0; total];
+    let done = AtomicUsize::new(0);
+    let status: Vec<Result<(), PointError>> = eigenvalues
+        .par_chunks_mut(n.max(1))
+        .zip(max_growth_rate.par_iter_mut())
+        .enumerate()
+        .map_init(&init, |ws, (i, (chunk, g))| {
+            let r = f(ws, range.value(i), &mut chunk[..n]).map(|m| *g = m);
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(cb) = progress {
+                cb(d, total);
+            }
+            r
+        })
+        .collect();
+    for (i, r) in status.into_iter().enumerate() {
+        if let Err(source) = r {
+            return Err(SweepError::Point {
+                index: i,
+                parameter: parameter.into(),
+                value: range.value(i),
+                source,
+            });
+        }
+    }
+    Ok(EigenvalueSweep {
+        parameter: parameter.into(),
+        values: range.values(),
+        n,
+        eigenvalues,
+        max_growth_rate,
+    })
 }
 
 /// Eigenvalues of `A(value)` written by `build(value, a)` (row-major `n × n`) along `range`.
@@ -248,71 +316,17 @@ pub fn eigenvalue_sweep_of_matrix<B>(
 where
     B: Fn(f64, &mut [f64]) + Sync + Send,
 {
-    let blocks = sweep(
+    eigen_sweep_into(
         parameter,
+        n,
         range,
         || EigWs::new(n, &[]),
-        |ws, _i, v| {
+        |ws, v, out| {
             build(v, &mut ws.a);
-            let mut out = [Complex::default(); 16];
-            let mut vecout;
-            let slot: &mut [Complex] = if n <= 16 {
-                &mut out[..n]
-            } else {
-                vecout = vec![Complex::default(); n];
-                &mut vecout
-            };
-            let mx = ws.solve(slot)?;
-            Ok::<_, PointError>((SmallBlock::from_slice(slot), mx))
+            Ok(ws.solve(out)?)
         },
         progress,
-    )?;
-    Ok(collect_blocks(parameter, range, n, blocks))
-}
-
-/// Eigenvalues small enough to live on the stack when `n ≤ 16`.
-enum SmallBlock {
-    Inline([Complex; 16], usize),
-    Heap(Vec<Complex>),
-}
-
-impl SmallBlock {
-    fn from_slice(s: &[Complex]) -> Self {
-        if s.len() <= 16 {
-            let mut a = [Complex::default(); 16];
-            a[..s.len()].copy_from_slice(s);
-            SmallBlock::Inline(a, s.len())
-        } else {
-            SmallBlock::Heap(s.to_vec())
-        }
-    }
-    fn as_slice(&self) -> &[Complex] {
-        match self {
-            SmallBlock::Inline(a, n) => &a[..*n],
-            SmallBlock::Heap(v) => v,
-        }
-    }
-}
-
-fn collect_blocks(
-    parameter: &str,
-    range: &ParamRange,
-    n: usize,
-    blocks: Vec<(SmallBlock, f64)>,
-) -> EigenvalueSweep {
-    let mut eigenvalues = Vec::with_capacity(n * blocks.len());
-    let mut max_growth_rate = Vec::with_capacity(blocks.len());
-    for (b, m) in &blocks {
-        eigenvalues.extend_from_slice(b.as_slice());
-        max_growth_rate.push(*m);
-    }
-    EigenvalueSweep {
-        parameter: parameter.into(),
-        values: range.values(),
-        n,
-        eigenvalues,
-        max_growth_rate,
-    }
+    )
 }
 
 /// Errors of sweeps over a [`Dynamics`] before any point is computed.
@@ -352,27 +366,26 @@ pub fn eigenvalue_sweep<D: Dynamics + ?Sized>(
         value: range.start,
         source: e.into(),
     })?;
-    let blocks = sweep(
+    eigen_sweep_into(
         parameter,
+        n,
         range,
         || EigWs::new(n, p),
-        |ws, _i, v| {
+        |ws, v, out| {
             ws.p[k] = v;
-            state_matrix_fd_into(sys, 0.0, x, &ws.p, opts.relative_step, &mut ws.fd, &mut ws.a)?;
-            let mut out = [Complex::default(); 16];
-            let mut vecout;
-            let slot: &mut [Complex] = if n <= 16 {
-                &mut out[..n]
-            } else {
-                vecout = vec![Complex::default(); n];
-                &mut vecout
-            };
-            let mx = ws.solve(slot)?;
-            Ok::<_, PointError>((SmallBlock::from_slice(slot), mx))
+            state_matrix_fd_into(
+                sys,
+                0.0,
+                x,
+                &ws.p,
+                opts.relative_step,
+                &mut ws.fd,
+                &mut ws.a,
+            )?;
+            Ok(ws.solve(out)?)
         },
         progress,
-    )?;
-    Ok(collect_blocks(parameter, range, n, blocks))
+    )
 }
 
 /// Settings of [`modes_sweep`].
@@ -417,7 +430,15 @@ pub fn modes_sweep<D: Dynamics + ?Sized>(
         || (FdWorkspace::new(n), p.to_vec(), DenseMatrix::zeros(n, n)),
         |(fd, pw, a), _i, v| {
             pw[k] = v;
-            state_matrix_fd_into(sys, 0.0, x, pw, opts.modes.linearize.relative_step, fd, &mut a.data)?;
+            state_matrix_fd_into(
+                sys,
+                0.0,
+                x,
+                pw,
+                opts.modes.linearize.relative_step,
+                fd,
+                &mut a.data,
+            )?;
             Ok::<_, PointError>(modes_of_matrix_par(a, &names, &opts.modes, Par::Seq)?)
         },
         progress,

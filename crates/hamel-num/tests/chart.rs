@@ -1,5 +1,8 @@
 //! Stability charts: grid order, and marching-squares boundaries against known curves.
 
+// index loops mirror the matrix formulas being checked
+#![allow(clippy::needless_range_loop)]
+
 mod lin_models;
 
 use hamel_num::boundary::LinearStability;
@@ -15,9 +18,21 @@ struct Never;
 fn circle_boundary_is_closed_and_on_the_circle() {
     let xr = ParamRange::new(-2.0, 2.0, 81);
     let yr = ParamRange::new(-1.5, 1.5, 61);
-    let c = chart("x", &xr, "y", &yr, |x, y| Ok::<_, Never>(x * x + y * y - 1.0), None).unwrap();
+    let c = chart(
+        "x",
+        &xr,
+        "y",
+        &yr,
+        |x, y| Ok::<_, Never>(x * x + y * y - 1.0),
+        None,
+    )
+    .unwrap();
     assert_eq!(c.values.len(), 81 * 61);
-    assert_eq!(c.value(80, 0), 4.0 + 2.25 - 1.0, "values[j*nx + i] at (x_i, y_j)");
+    assert_eq!(
+        c.value(80, 0),
+        4.0 + 2.25 - 1.0,
+        "values[j*nx + i] at (x_i, y_j)"
+    );
     let lines = c.boundaries(0.0);
     assert_eq!(lines.len(), 1);
     assert!(lines[0].closed);
@@ -41,7 +56,8 @@ fn open_boundary_of_oscillator_stable_region() {
         "c",
         &yr,
         |g, cc| {
-            let ind = LinearStability::new(&Oscillator, &[0.0, 0.0], &[1.0, cc, 4.0, 0.0, 0.0], "g")?;
+            let ind =
+                LinearStability::new(&Oscillator, &[0.0, 0.0], &[1.0, cc, 4.0, 0.0, 0.0], "g")?;
             Ok::<_, hamel_num::boundary::LinearStabilityError>(ind.eigenvalues(g)?[0].re)
         },
         None,

@@ -1,8 +1,13 @@
 //! Newton equilibria: known roots, exact vs finite-difference Jacobians, clear failures.
 
+// index loops mirror the matrix formulas being checked
+#![allow(clippy::needless_range_loop)]
+
 mod lin_models;
 
-use hamel_num::equilibrium::{equilibrium, equilibrium_exact, EquilibriumError, EquilibriumOptions};
+use hamel_num::equilibrium::{
+    equilibrium, equilibrium_exact, EquilibriumError, EquilibriumOptions,
+};
 use hamel_num::linearize::{linearize, linearize_exact, LinearizeError, LinearizeOptions};
 use hamel_num::Dynamics;
 use lin_models::TorquedPendulum;
@@ -11,8 +16,20 @@ use lin_models::TorquedPendulum;
 fn torqued_pendulum_equilibrium_is_asin_tau() {
     let p = [0.2, 0.6];
     let want = 0.6f64.asin();
-    let fd = equilibrium(&TorquedPendulum, &[1.2, 0.5], &p, &EquilibriumOptions::default()).unwrap();
-    let ex = equilibrium_exact(&TorquedPendulum, &[1.2, 0.5], &p, &EquilibriumOptions::default()).unwrap();
+    let fd = equilibrium(
+        &TorquedPendulum,
+        &[1.2, 0.5],
+        &p,
+        &EquilibriumOptions::default(),
+    )
+    .unwrap();
+    let ex = equilibrium_exact(
+        &TorquedPendulum,
+        &[1.2, 0.5],
+        &p,
+        &EquilibriumOptions::default(),
+    )
+    .unwrap();
     for e in [&fd, &ex] {
         assert!((e.x[0] - want).abs() < 1e-10, "{e:?}");
         assert!(e.x[1].abs() < 1e-10);
@@ -40,10 +57,22 @@ impl Dynamics for Algebraic {
 #[test]
 fn nonlinear_algebraic_root() {
     let e = equilibrium(&Algebraic, &[1.5, 1.5], &[], &EquilibriumOptions::default()).unwrap();
-    assert!((e.x[0] - 2.0).abs() < 1e-10 && (e.x[1] - 2.0).abs() < 1e-10, "{e:?}");
+    assert!(
+        (e.x[0] - 2.0).abs() < 1e-10 && (e.x[1] - 2.0).abs() < 1e-10,
+        "{e:?}"
+    );
     // a far guess needs the line search; it must still land on a root
-    let e = equilibrium(&Algebraic, &[30.0, -20.0], &[], &EquilibriumOptions::default()).unwrap();
-    assert!((e.x[0].abs() - 2.0).abs() < 1e-9 && (e.x[1] - 2.0).abs() < 1e-9, "{e:?}");
+    let e = equilibrium(
+        &Algebraic,
+        &[30.0, -20.0],
+        &[],
+        &EquilibriumOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        (e.x[0].abs() - 2.0).abs() < 1e-9 && (e.x[1] - 2.0).abs() < 1e-9,
+        "{e:?}"
+    );
 }
 
 /// f = (x + y, 2x + 2y): singular Jacobian, the y column depends on x.
@@ -74,7 +103,13 @@ impl Dynamics for NoRoot {
 
 #[test]
 fn failures_name_the_states() {
-    let err = equilibrium(&Degenerate, &[0.0, 0.0], &[], &EquilibriumOptions::default()).unwrap_err();
+    let err = equilibrium(
+        &Degenerate,
+        &[0.0, 0.0],
+        &[],
+        &EquilibriumOptions::default(),
+    )
+    .unwrap_err();
     match &err {
         EquilibriumError::SingularJacobian { state, .. } => assert_eq!(state, "y"),
         other => panic!("{other:?}"),
@@ -82,11 +117,20 @@ fn failures_name_the_states() {
     assert!(err.to_string().contains("`y`"));
     let err = equilibrium(&NoRoot, &[0.3], &[], &EquilibriumOptions::default()).unwrap_err();
     assert!(
-        matches!(err, EquilibriumError::NoConvergence { .. } | EquilibriumError::SingularJacobian { .. }),
+        matches!(
+            err,
+            EquilibriumError::NoConvergence { .. } | EquilibriumError::SingularJacobian { .. }
+        ),
         "{err:?}"
     );
     assert!(err.to_string().contains("x0"), "{err}");
-    let err = equilibrium(&Algebraic, &[f64::NAN, 0.0], &[], &EquilibriumOptions::default()).unwrap_err();
+    let err = equilibrium(
+        &Algebraic,
+        &[f64::NAN, 0.0],
+        &[],
+        &EquilibriumOptions::default(),
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("`x`"), "{err}");
     let bad = EquilibriumOptions {
         residual_tolerance: -1.0,
@@ -94,15 +138,34 @@ fn failures_name_the_states() {
     };
     assert!(matches!(
         equilibrium(&Algebraic, &[1.0, 1.0], &[], &bad),
-        Err(EquilibriumError::BadOption { name: "residual_tolerance", .. })
+        Err(EquilibriumError::BadOption {
+            name: "residual_tolerance",
+            ..
+        })
     ));
 }
 
 #[test]
 fn linearize_matches_exact_jacobian_and_input_matrix() {
     let (x, p) = ([0.4, -0.3], [0.2, 0.6]);
-    let fd = linearize(&TorquedPendulum, 0.0, &x, &p, &["tau", "c"], &LinearizeOptions::default()).unwrap();
-    let ex = linearize_exact(&TorquedPendulum, 0.0, &x, &p, &["tau", "c"], &LinearizeOptions::default()).unwrap();
+    let fd = linearize(
+        &TorquedPendulum,
+        0.0,
+        &x,
+        &p,
+        &["tau", "c"],
+        &LinearizeOptions::default(),
+    )
+    .unwrap();
+    let ex = linearize_exact(
+        &TorquedPendulum,
+        0.0,
+        &x,
+        &p,
+        &["tau", "c"],
+        &LinearizeOptions::default(),
+    )
+    .unwrap();
     let want_a = [0.0, 1.0, -0.4f64.cos(), -0.2];
     for k in 0..4 {
         assert!((fd.a.data[k] - want_a[k]).abs() < 1e-9);
@@ -113,8 +176,15 @@ fn linearize_matches_exact_jacobian_and_input_matrix() {
     for k in 0..4 {
         assert!((fd.b.data[k] - want_b[k]).abs() < 1e-9, "{:?}", fd.b);
     }
-    let err = linearize(&TorquedPendulum, 0.0, &x, &p, &["tau", "mass", "zz"], &LinearizeOptions::default())
-        .unwrap_err();
+    let err = linearize(
+        &TorquedPendulum,
+        0.0,
+        &x,
+        &p,
+        &["tau", "mass", "zz"],
+        &LinearizeOptions::default(),
+    )
+    .unwrap_err();
     match err {
         LinearizeError::UnknownParameters { unknown, available } => {
             assert_eq!(unknown, vec!["mass", "zz"]);

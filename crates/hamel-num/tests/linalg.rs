@@ -1,5 +1,8 @@
 //! Dense kernels: LU, faer eigen wrapper (residual identities), Hessenberg–QR against faer.
 
+// index loops mirror the matrix formulas being checked
+#![allow(clippy::needless_range_loop)]
+
 use faer::{c64, Par};
 use hamel_num::linalg::{eigen, eigenvalues, solve, HessenbergQr, LinalgError, Lu};
 use hamel_num::track::max_weight_assignment;
@@ -13,7 +16,9 @@ fn norm1(a: &[f64]) -> f64 {
 fn lu_solves_and_reports_singular_column() {
     let a = [4.0, 1.0, 2.0, 1.0, 3.0, 0.5, 2.0, 0.5, 5.0];
     let x = [1.0, -2.0, 3.0];
-    let b: Vec<f64> = (0..3).map(|i| (0..3).map(|j| a[i * 3 + j] * x[j]).sum()).collect();
+    let b: Vec<f64> = (0..3)
+        .map(|i| (0..3).map(|j| a[i * 3 + j] * x[j]).sum())
+        .collect();
     let s = solve(&a, &b).unwrap();
     for i in 0..3 {
         assert!((s[i] - x[i]).abs() < 1e-14, "{s:?}");
@@ -36,7 +41,9 @@ fn max_matched_distance(a: &[c64], b: &[c64]) -> f64 {
     let n = a.len();
     let w: Vec<f64> = (0..n * n).map(|k| -(a[k / n] - b[k % n]).norm()).collect();
     let col = max_weight_assignment(&w, n);
-    (0..n).map(|i| (a[i] - b[col[i]]).norm()).fold(0.0, f64::max)
+    (0..n)
+        .map(|i| (a[i] - b[col[i]]).norm())
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -52,7 +59,12 @@ fn hqr_on_known_spectra() {
     let (mut re, mut im) = ([0.0; 4], [0.0; 4]);
     qr.eigenvalues(&comp, &mut re, &mut im).unwrap();
     let got: Vec<c64> = (0..4).map(|k| c64::new(re[k], im[k])).collect();
-    let want = [c64::new(1.0, 0.0), c64::new(2.0, 0.0), c64::new(0.0, 1.0), c64::new(0.0, -1.0)];
+    let want = [
+        c64::new(1.0, 0.0),
+        c64::new(2.0, 0.0),
+        c64::new(0.0, 1.0),
+        c64::new(0.0, -1.0),
+    ];
     assert!(max_matched_distance(&got, &want) < 1e-12, "{got:?}");
     // upper triangular: eigenvalues are the diagonal
     let tri = [1.0, 5.0, -3.0, 0.0, -2.0, 7.0, 0.0, 0.0, 0.5];

@@ -1,5 +1,8 @@
 //! Modes of closed-form systems: frequencies, damping ratios, classification, A·V = V·Λ.
 
+// index loops mirror the matrix formulas being checked
+#![allow(clippy::needless_range_loop)]
+
 mod lin_models;
 
 use hamel_num::linalg::DenseMatrix;
@@ -13,7 +16,14 @@ fn osc(m: f64, c: f64, k: f64) -> [f64; 5] {
 #[test]
 fn damped_oscillator_frequency_and_damping_ratio() {
     // m = 2 kg, c = 0.6 N s/m, k = 8 N/m: ω_n = sqrt(k/m) = 2 rad/s, ζ = c/(2 sqrt(k m)) = 0.075
-    let r = modes(&Oscillator, 0.0, &[0.0, 0.0], &osc(2.0, 0.6, 8.0), &ModesOptions::default()).unwrap();
+    let r = modes(
+        &Oscillator,
+        0.0,
+        &[0.0, 0.0],
+        &osc(2.0, 0.6, 8.0),
+        &ModesOptions::default(),
+    )
+    .unwrap();
     assert_eq!(r.modes.len(), 2);
     let wn = 2.0;
     let zeta = 0.075;
@@ -34,16 +44,29 @@ fn damped_oscillator_frequency_and_damping_ratio() {
     // shape of the mode λ: x' = λ x, normalised so the largest component is exactly 1
     let m0 = &r.modes[0];
     let (s0, s1) = (m0.shape[0], m0.shape[1]);
-    assert!(s1.re == 1.0 && s1.im == 0.0, "|λ| = 2 > 1 so x' is the largest component");
+    assert!(
+        s1.re == 1.0 && s1.im == 0.0,
+        "|λ| = 2 > 1 so x' is the largest component"
+    );
     // s1 = λ s0  =>  s0 = 1/λ
     let l = m0.eigenvalue;
-    let inv = (l.re / (l.re * l.re + l.im * l.im), -l.im / (l.re * l.re + l.im * l.im));
+    let inv = (
+        l.re / (l.re * l.re + l.im * l.im),
+        -l.im / (l.re * l.re + l.im * l.im),
+    );
     assert!((s0.re - inv.0).abs() < 1e-9 && (s0.im - inv.1).abs() < 1e-9);
 }
 
 #[test]
 fn undamped_oscillator_is_marginal_and_stable() {
-    let r = modes(&Oscillator, 0.0, &[0.0, 0.0], &osc(1.0, 0.0, 9.0), &ModesOptions::default()).unwrap();
+    let r = modes(
+        &Oscillator,
+        0.0,
+        &[0.0, 0.0],
+        &osc(1.0, 0.0, 9.0),
+        &ModesOptions::default(),
+    )
+    .unwrap();
     for m in &r.modes {
         assert_eq!(m.stability, ModeStability::Marginal);
         assert!((m.natural_frequency_rad_s - 3.0).abs() < 1e-9);
@@ -55,8 +78,14 @@ fn undamped_oscillator_is_marginal_and_stable() {
 #[test]
 fn real_positive_root_is_divergence() {
     // k − q = −4: x'' = 4 x, λ = ±2
-    let r = modes(&Oscillator, 0.0, &[0.0, 0.0], &[1.0, 0.0, 1.0, 0.0, 5.0], &ModesOptions::default())
-        .unwrap();
+    let r = modes(
+        &Oscillator,
+        0.0,
+        &[0.0, 0.0],
+        &[1.0, 0.0, 1.0, 0.0, 5.0],
+        &ModesOptions::default(),
+    )
+    .unwrap();
     assert!(!r.stable);
     let unstable: Vec<_> = r.unstable_modes().collect();
     assert_eq!(unstable.len(), 1);
@@ -64,11 +93,23 @@ fn real_positive_root_is_divergence() {
     assert!(unstable[0].is_real);
     assert!((unstable[0].growth_rate - 2.0).abs() < 1e-9);
     assert_eq!(unstable[0].damped_frequency_rad_s, 0.0);
-    assert!((unstable[0].damping_ratio + 1.0).abs() < 1e-12, "ζ = −Re/|λ| = −1");
+    assert!(
+        (unstable[0].damping_ratio + 1.0).abs() < 1e-12,
+        "ζ = −Re/|λ| = −1"
+    );
     // negative damping: flutter
-    let r = modes(&Oscillator, 0.0, &[0.0, 0.0], &[1.0, 0.1, 1.0, 0.3, 0.0], &ModesOptions::default())
-        .unwrap();
-    assert!(r.modes.iter().all(|m| m.stability == ModeStability::Flutter));
+    let r = modes(
+        &Oscillator,
+        0.0,
+        &[0.0, 0.0],
+        &[1.0, 0.1, 1.0, 0.3, 0.0],
+        &ModesOptions::default(),
+    )
+    .unwrap();
+    assert!(r
+        .modes
+        .iter()
+        .all(|m| m.stability == ModeStability::Flutter));
 }
 
 #[test]
@@ -79,7 +120,11 @@ fn two_dof_chain_frequencies() {
     let s5 = 5.0f64.sqrt();
     let w1 = (k / m * (3.0 - s5) / 2.0).sqrt();
     let w2 = (k / m * (3.0 + s5) / 2.0).sqrt();
-    let got: Vec<f64> = r.modes.iter().map(|md| md.natural_frequency_rad_s).collect();
+    let got: Vec<f64> = r
+        .modes
+        .iter()
+        .map(|md| md.natural_frequency_rad_s)
+        .collect();
     for (g, w) in got.iter().zip([w1, w1, w2, w2]) {
         assert!((g - w).abs() < 1e-9 * w, "{got:?} vs {w1}, {w2}");
     }
@@ -107,9 +152,16 @@ fn residual_av_equals_v_lambda_on_a_nonnormal_matrix() {
     for m in &r.modes {
         let v = &m.shape;
         let l = m.eigenvalue;
-        let vn: f64 = v.iter().map(|z| z.re * z.re + z.im * z.im).sum::<f64>().sqrt();
+        let vn: f64 = v
+            .iter()
+            .map(|z| z.re * z.re + z.im * z.im)
+            .sum::<f64>()
+            .sqrt();
         for i in 0..n {
-            let (mut rr, mut ri) = (-(l.re * v[i].re - l.im * v[i].im), -(l.re * v[i].im + l.im * v[i].re));
+            let (mut rr, mut ri) = (
+                -(l.re * v[i].re - l.im * v[i].im),
+                -(l.re * v[i].im + l.im * v[i].re),
+            );
             for j in 0..n {
                 rr += data[i * n + j] * v[j].re;
                 ri += data[i * n + j] * v[j].im;
@@ -131,7 +183,13 @@ fn wrong_shape_and_bad_options_are_errors() {
     let err = modes_of_matrix(&DenseMatrix::zeros(2, 2), &names, &opts).unwrap_err();
     assert!(err.to_string().contains("stability_tolerance"), "{err}");
     // a non-finite parameter names itself
-    let err = modes(&Oscillator, 0.0, &[0.0, 0.0], &[1.0, f64::NAN, 1.0, 0.0, 0.0], &ModesOptions::default())
-        .unwrap_err();
+    let err = modes(
+        &Oscillator,
+        0.0,
+        &[0.0, 0.0],
+        &[1.0, f64::NAN, 1.0, 0.0, 0.0],
+        &ModesOptions::default(),
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("`c`"), "{err}");
 }

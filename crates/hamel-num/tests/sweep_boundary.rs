@@ -1,5 +1,8 @@
 //! Sweeps (order, progress, errors), mode tracking, and boundaries of closed-form systems.
 
+// index loops mirror the matrix formulas being checked
+#![allow(clippy::needless_range_loop)]
+
 mod lin_models;
 
 use hamel_num::boundary::{
@@ -29,7 +32,14 @@ fn sweep_keeps_order_reports_progress_and_first_error() {
         last.fetch_max(d, Ordering::Relaxed);
         assert_eq!(total, 101);
     };
-    let out = sweep("s", &r, || (), |_, i, v| Ok::<_, Boom>((i, v * v)), Some(&cb)).unwrap();
+    let out = sweep(
+        "s",
+        &r,
+        || (),
+        |_, i, v| Ok::<_, Boom>((i, v * v)),
+        Some(&cb),
+    )
+    .unwrap();
     for (k, (i, v)) in out.iter().enumerate() {
         assert_eq!(*i, k);
         assert_eq!(*v, r.value(k) * r.value(k));
@@ -37,9 +47,21 @@ fn sweep_keeps_order_reports_progress_and_first_error() {
     assert_eq!(calls.load(Ordering::Relaxed), 101);
     assert_eq!(last.load(Ordering::Relaxed), 101);
     assert_eq!(r.value(100), 1.0);
-    let err = sweep("s", &r, || (), |_, i, _| if i >= 40 { Err(Boom) } else { Ok(i) }, None).unwrap_err();
+    let err = sweep(
+        "s",
+        &r,
+        || (),
+        |_, i, _| if i >= 40 { Err(Boom) } else { Ok(i) },
+        None,
+    )
+    .unwrap_err();
     match err {
-        SweepError::Point { index, parameter, value, .. } => {
+        SweepError::Point {
+            index,
+            parameter,
+            value,
+            ..
+        } => {
             assert_eq!(index, 40, "lowest failing index");
             assert_eq!(parameter, "s");
             assert!((value - 0.4).abs() < 1e-15);
@@ -53,7 +75,9 @@ fn sweep_keeps_order_reports_progress_and_first_error() {
     ));
     let nan = ParamRange::new(0.0, f64::NAN, 3);
     assert!(nan.validate("s").is_err());
-    assert!(ParamRange::new(1.0, 1.0, 3).validate_increasing("s").is_err());
+    assert!(ParamRange::new(1.0, 1.0, 3)
+        .validate_increasing("s")
+        .is_err());
 }
 
 #[test]
@@ -61,17 +85,37 @@ fn eigenvalue_sweep_of_oscillator_matches_closed_form() {
     // m = 1, c = 0.2, k = 4 − q: λ = −0.1 ± i sqrt(4 − q − 0.01)
     let p = [1.0, 0.2, 4.0, 0.0, 0.0];
     let r = ParamRange::new(0.0, 3.0, 31);
-    let s = eigenvalue_sweep(&Oscillator, &[0.0, 0.0], &p, "q", &r, &LinearizeOptions::default(), None).unwrap();
+    let s = eigenvalue_sweep(
+        &Oscillator,
+        &[0.0, 0.0],
+        &p,
+        "q",
+        &r,
+        &LinearizeOptions::default(),
+        None,
+    )
+    .unwrap();
     for k in 0..r.count {
         let q = r.value(k);
         let wd = (4.0 - q - 0.01f64).sqrt();
         let l = s.at(k);
-        assert!((l[0].re + 0.1).abs() < 1e-9 && (l[0].im - wd).abs() < 1e-9, "{l:?}");
+        assert!(
+            (l[0].re + 0.1).abs() < 1e-9 && (l[0].im - wd).abs() < 1e-9,
+            "{l:?}"
+        );
         assert!((l[1].im + wd).abs() < 1e-9);
         assert!((s.max_growth_rate[k] + 0.1).abs() < 1e-9);
     }
-    let err = eigenvalue_sweep(&Oscillator, &[0.0, 0.0], &p, "rho", &r, &LinearizeOptions::default(), None)
-        .unwrap_err();
+    let err = eigenvalue_sweep(
+        &Oscillator,
+        &[0.0, 0.0],
+        &p,
+        "rho",
+        &r,
+        &LinearizeOptions::default(),
+        None,
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("rho"), "{err}");
 }
 
@@ -98,7 +142,16 @@ fn tracking_follows_modes_through_a_frequency_crossing() {
         }
     }
     let r = ParamRange::new(1.0, 3.0, 41);
-    let s = modes_sweep(&Crossing2, &[0.0; 4], &[0.0], "k2", &r, &ModesSweepOptions::default(), None).unwrap();
+    let s = modes_sweep(
+        &Crossing2,
+        &[0.0; 4],
+        &[0.0],
+        "k2",
+        &r,
+        &ModesSweepOptions::default(),
+        None,
+    )
+    .unwrap();
     // at the start slot 0/1 is the k2 mode (|λ| = 1 < sqrt 2)
     let first_shape = &s.points[0].modes[0].shape;
     assert!(first_shape[1].re.abs() > 0.1 && first_shape[0].re.abs() < 1e-9);
@@ -118,7 +171,10 @@ fn tracking_follows_modes_through_a_frequency_crossing() {
 #[test]
 fn mac_and_assignment_basics() {
     let a = vec![Complex::new(1.0, 0.0), Complex::new(0.0, 1.0)];
-    let b: Vec<Complex> = a.iter().map(|z| Complex::new(-2.0 * z.im, 2.0 * z.re)).collect(); // 2i·a
+    let b: Vec<Complex> = a
+        .iter()
+        .map(|z| Complex::new(-2.0 * z.im, 2.0 * z.re))
+        .collect(); // 2i·a
     assert!((mac(&a, &b) - 1.0).abs() < 1e-15);
     let c = vec![Complex::new(1.0, 0.0), Complex::new(0.0, -1.0)];
     assert!(mac(&a, &c).abs() < 1e-15, "orthogonal");
@@ -137,11 +193,16 @@ fn negative_damping_boundary_is_flutter_at_g_equals_c() {
     let b = &r.boundaries[0];
     assert_eq!(b.kind, BoundaryKind::Flutter);
     assert_eq!(b.direction, Direction::Destabilising);
-    assert_eq!(b.channels.len(), 2, "the pair crosses in two channels, merged");
+    assert_eq!(
+        b.channels.len(),
+        2,
+        "the pair crosses in two channels, merged"
+    );
     assert!((b.value - 0.3).abs() <= 1e-8 * 0.3, "{}", b.value);
     assert!((b.frequency_rad_s.unwrap() - 2.0).abs() < 1e-7);
     // damping itself through zero (boundary at c = 0: absolute tolerance applies)
-    let ind = LinearStability::new(&Oscillator, &[0.0, 0.0], &[1.0, 0.0, 4.0, 0.0, 0.0], "c").unwrap();
+    let ind =
+        LinearStability::new(&Oscillator, &[0.0, 0.0], &[1.0, 0.0, 4.0, 0.0, 0.0], "c").unwrap();
     let r = find_boundaries(&ind, -0.5, 0.7, &BoundaryOptions::default()).unwrap();
     assert_eq!(r.boundaries.len(), 1);
     assert_eq!(r.boundaries[0].direction, Direction::Restabilising);
@@ -188,8 +249,14 @@ fn generic_indicator_for_floquet_style_boundaries() {
     assert_eq!(r.boundaries.len(), 1);
     assert_eq!(r.boundaries[0].kind, BoundaryKind::ParametricMinusOne);
     assert!((r.boundaries[0].value - 0.25).abs() < 1e-8 * 0.25);
-    assert_eq!(classify_multiplier(1.0, 0.0, 1e-9), BoundaryKind::ParametricPlusOne);
-    assert_eq!(classify_multiplier(0.6, 0.8, 1e-9), BoundaryKind::ParametricComplex);
+    assert_eq!(
+        classify_multiplier(1.0, 0.0, 1e-9),
+        BoundaryKind::ParametricPlusOne
+    );
+    assert_eq!(
+        classify_multiplier(0.6, 0.8, 1e-9),
+        BoundaryKind::ParametricComplex
+    );
 }
 
 #[test]
@@ -199,11 +266,23 @@ fn boundary_errors_are_clear() {
     assert!(e.to_string().contains("start < stop"), "{e}");
     let e = find_boundaries(&ind, 0.0, f64::INFINITY, &BoundaryOptions::default()).unwrap_err();
     assert!(e.to_string().contains("non-finite"), "{e}");
-    let opts = BoundaryOptions { samples: 1, ..Default::default() };
+    let opts = BoundaryOptions {
+        samples: 1,
+        ..Default::default()
+    };
     assert!(find_boundaries(&ind, 0.0, 1.0, &opts).is_err());
     assert!(LinearStability::new(&Chain2, &[0.0; 4], &[1.0, 1.0], "kk").is_err());
     // metric not finite: m = 0 divides by zero in the rhs
     let ind = LinearStability::new(&Chain2, &[0.0; 4], &[1.0, 1.0], "m").unwrap();
-    let e = find_boundaries(&ind, -1.0, 1.0, &BoundaryOptions { samples: 3, ..Default::default() }).unwrap_err();
+    let e = find_boundaries(
+        &ind,
+        -1.0,
+        1.0,
+        &BoundaryOptions {
+            samples: 3,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("m = 0"), "{e}");
 }

@@ -8,10 +8,15 @@
 //! `U_D = sqrt(k_θ / (c_lα ρ b² (½ + a))) = b ω_θ sqrt(π μ r² / (c_lα (½ + a)))`
 //! = sqrt(π·20·0.24 / (2π·0.3)) = sqrt(8) = 2.828427… (independent of the damping and mass).
 
+// index loops mirror the matrix formulas being checked
+#![allow(clippy::needless_range_loop)]
+
 mod lin_models;
 
 use faer::Par;
-use hamel_num::boundary::{find_boundaries, BoundaryKind, BoundaryOptions, Direction, LinearStability};
+use hamel_num::boundary::{
+    find_boundaries, BoundaryKind, BoundaryOptions, Direction, LinearStability,
+};
 use hamel_num::linalg::{eigenvalues, HessenbergQr};
 use hamel_num::linearize::LinearizeOptions;
 use hamel_num::sweep::{eigenvalue_sweep, eigenvalue_sweep_of_matrix, ParamRange};
@@ -21,8 +26,15 @@ use lin_models::{Aero, TypicalSection};
 #[test]
 fn state_matrix_of_the_model_equals_the_hand_built_one() {
     let ts = TypicalSection::new(Aero::QuasiSteady);
-    let lin = hamel_num::linearize::linearize(&ts, 0.0, &[0.0; 4], &[0.7], &["U"], &LinearizeOptions::default())
-        .unwrap();
+    let lin = hamel_num::linearize::linearize(
+        &ts,
+        0.0,
+        &[0.0; 4],
+        &[0.7],
+        &["U"],
+        &LinearizeOptions::default(),
+    )
+    .unwrap();
     let mut a = [0.0; 16];
     ts.state_matrix(0.7, &mut a);
     for k in 0..16 {
@@ -36,20 +48,39 @@ fn flutter_and_divergence_of_the_quasi_steady_section() {
     let ts = TypicalSection::new(Aero::QuasiSteady);
     let ind = LinearStability::new(&ts, &[0.0; 4], &[0.0], "U").unwrap();
     let r = find_boundaries(&ind, 0.05, 4.0, &BoundaryOptions::default()).unwrap();
-    let flutter: Vec<_> = r.boundaries.iter().filter(|b| b.kind == BoundaryKind::Flutter).collect();
-    let div: Vec<_> = r.boundaries.iter().filter(|b| b.kind == BoundaryKind::Divergence).collect();
+    let flutter: Vec<_> = r
+        .boundaries
+        .iter()
+        .filter(|b| b.kind == BoundaryKind::Flutter)
+        .collect();
+    let div: Vec<_> = r
+        .boundaries
+        .iter()
+        .filter(|b| b.kind == BoundaryKind::Divergence)
+        .collect();
     // flutter: first destabilising crossing; figures' precision (4 digits; the numpy sweep step is 4e-4)
     let f = flutter[0];
     assert_eq!(f.direction, Direction::Destabilising);
     assert!(r.boundaries[0].kind == BoundaryKind::Flutter, "{r:#?}");
     assert!((f.value - 0.9376).abs() < 4e-4, "U_F = {}", f.value);
-    assert!(f.value > 0.9376 - 4e-4 && f.value <= 0.9380, "between the bracketing figures");
-    assert!((f.frequency_rad_s.unwrap() - 0.9411).abs() < 1e-3, "ω_F = {:?}", f.frequency_rad_s);
+    assert!(
+        f.value > 0.9376 - 4e-4 && f.value <= 0.9380,
+        "between the bracketing figures"
+    );
+    assert!(
+        (f.frequency_rad_s.unwrap() - 0.9411).abs() < 1e-3,
+        "ω_F = {:?}",
+        f.frequency_rad_s
+    );
     // divergence: closed form to 1e-8 relative
     let ud = TypicalSection::divergence_speed();
     assert!((ud - 8f64.sqrt()).abs() < 1e-15);
     assert_eq!(div.len(), 1, "{r:#?}");
-    assert!((div[0].value - ud).abs() <= 1e-8 * ud, "U_D = {} vs {ud}", div[0].value);
+    assert!(
+        (div[0].value - ud).abs() <= 1e-8 * ud,
+        "U_D = {} vs {ud}",
+        div[0].value
+    );
     assert!((div[0].value - 2.8284).abs() < 1e-4);
     eprintln!("{r:#?}");
 }
@@ -66,8 +97,16 @@ fn steady_aerodynamics_coalescence_flutter() {
     assert_eq!(f.kind, BoundaryKind::Flutter, "{r:#?}");
     assert_eq!(f.channels.len(), 2);
     // the sampled figures bracket it: 1.8424 (interp.) ≤ U_F ≤ 1.8428 (first unstable)
-    assert!(f.value >= 1.8424 - 1e-4 && f.value <= 1.8428, "U_F = {}", f.value);
-    assert!((f.frequency_rad_s.unwrap() - 0.5567).abs() < 1e-3, "{:?}", f.frequency_rad_s);
+    assert!(
+        f.value >= 1.8424 - 1e-4 && f.value <= 1.8428,
+        "U_F = {}",
+        f.value
+    );
+    assert!(
+        (f.frequency_rad_s.unwrap() - 0.5567).abs() < 1e-3,
+        "{:?}",
+        f.frequency_rad_s
+    );
 }
 
 #[test]
@@ -76,13 +115,31 @@ fn sweep_reproduces_the_peer_first_unstable_speed() {
     // and through the hand-built matrix, both with the Hessenberg–QR kernel
     let ts = TypicalSection::new(Aero::QuasiSteady);
     let range = ParamRange::new(4.0 / 10000.0, 4.0, 10000);
-    let s = eigenvalue_sweep(&ts, &[0.0; 4], &[0.0], "U", &range, &LinearizeOptions::default(), None).unwrap();
+    let s = eigenvalue_sweep(
+        &ts,
+        &[0.0; 4],
+        &[0.0],
+        "U",
+        &range,
+        &LinearizeOptions::default(),
+        None,
+    )
+    .unwrap();
     let d = eigenvalue_sweep_of_matrix("U", 4, &range, |u, a| ts.state_matrix(u, a), None).unwrap();
     let first = |g: &[f64]| g.iter().position(|&r| r > 0.0).unwrap();
     let i = first(&s.max_growth_rate);
     assert_eq!(i, first(&d.max_growth_rate));
-    assert!((s.values[i] - 0.9380).abs() < 1e-12, "first unstable U = {}", s.values[i]);
-    let (u0, u1, r0, r1) = (s.values[i - 1], s.values[i], s.max_growth_rate[i - 1], s.max_growth_rate[i]);
+    assert!(
+        (s.values[i] - 0.9380).abs() < 1e-12,
+        "first unstable U = {}",
+        s.values[i]
+    );
+    let (u0, u1, r0, r1) = (
+        s.values[i - 1],
+        s.values[i],
+        s.max_growth_rate[i - 1],
+        s.max_growth_rate[i],
+    );
     let interp = u0 - r0 * (u1 - u0) / (r1 - r0);
     assert!((interp - 0.9376).abs() < 5e-5, "interpolated {interp}");
     // every point agrees with faer's general eigenvalue solver
@@ -95,7 +152,11 @@ fn sweep_reproduces_the_peer_first_unstable_speed() {
         f.sort_by(|x, y| hamel_num::modes::eigenvalue_order(*x, *y));
         qr.eigenvalues(&a, &mut re, &mut im).unwrap();
         for (z, w) in d.at(k).iter().zip(&f) {
-            assert!((z.re - w.re).abs() < 1e-10 && (z.im - w.im).abs() < 1e-10, "U = {}", range.value(k));
+            assert!(
+                (z.re - w.re).abs() < 1e-10 && (z.im - w.im).abs() < 1e-10,
+                "U = {}",
+                range.value(k)
+            );
         }
     }
 }

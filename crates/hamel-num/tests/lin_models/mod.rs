@@ -28,7 +28,10 @@ impl Dynamics for Oscillator {
         vec!["x".into(), "x'".into()]
     }
     fn param_names(&self) -> Vec<String> {
-        ["m", "c", "k", "g", "q"].iter().map(|s| s.to_string()).collect()
+        ["m", "c", "k", "g", "q"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 }
 
@@ -52,7 +55,10 @@ impl Dynamics for Chain2 {
         dx[3] = (k * x[0] - k * x[1]) / m;
     }
     fn state_names(&self) -> Vec<String> {
-        ["x1", "x2", "x1'", "x2'"].iter().map(|s| s.to_string()).collect()
+        ["x1", "x2", "x1'", "x2'"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
     fn param_names(&self) -> Vec<String> {
         vec!["m".into(), "k".into()]
@@ -134,7 +140,10 @@ impl TypicalSection {
             Aero::QuasiSteady => (
                 [
                     [ms[0][0] + pr * b * b, ms[0][1] - pr * b.powi(3) * a],
-                    [ms[1][0] - pr * b.powi(3) * a, ms[1][1] + pr * b.powi(4) * (0.125 + a * a)],
+                    [
+                        ms[1][0] - pr * b.powi(3) * a,
+                        ms[1][1] + pr * b.powi(4) * (0.125 + a * a),
+                    ],
                 ],
                 [
                     [CLA * rho * b, pr * b * b + CLA * rho * b * b * (0.5 - a)],
@@ -203,7 +212,10 @@ impl Dynamics for TypicalSection {
         }
     }
     fn state_names(&self) -> Vec<String> {
-        ["h", "theta", "h'", "theta'"].iter().map(|s| s.to_string()).collect()
+        ["h", "theta", "h'", "theta'"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
     fn param_names(&self) -> Vec<String> {
         vec!["U".into()]
