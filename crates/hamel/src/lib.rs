@@ -10,5 +10,6 @@ pub mod plot;
 pub mod progress;
 pub mod results;
 pub mod session;
+pub mod analysis;
 pub mod period;
 pub mod system;

@@ -140,8 +140,11 @@ mod tests {
 
     #[test]
     fn mathieu_has_period_pi() {
-        let p = period_of("-(a - 2*q*cos(2*t))*y - 2*mu*y'", &[("a", 1.0), ("q", 0.3), ("mu", 0.0)])
-            .unwrap();
+        let p = period_of(
+            "-(a - 2*q*cos(2*t))*y - 2*mu*y'",
+            &[("a", 1.0), ("q", 0.3), ("mu", 0.0)],
+        )
+        .unwrap();
         assert!((p - PI).abs() < 1e-14);
     }
 
@@ -168,7 +171,10 @@ mod tests {
             period_of("Omega*t*x", &[("Omega", 1.0)]),
             Err(PeriodError::NotPeriodic { .. })
         ));
-        assert!(matches!(period_of("x^2", &[]), Err(PeriodError::Autonomous)));
+        assert!(matches!(
+            period_of("x^2", &[]),
+            Err(PeriodError::Autonomous)
+        ));
         assert!(matches!(
             period_of("cos(t) + cos(sqrt(2)*t)", &[]),
             Err(PeriodError::Incommensurate { .. })

@@ -103,11 +103,12 @@ impl Session {
             .filter(|(k, _)| names.iter().any(|n| n == k))
             .cloned()
             .collect();
-        let params =
-            bind_parameters(&names, &defaults, &overrides).map_err(|source| SessionError::Bind {
+        let params = bind_parameters(&names, &defaults, &overrides).map_err(|source| {
+            SessionError::Bind {
                 model: eom.name.clone(),
                 source,
-            })?;
+            }
+        })?;
         Ok(Session {
             ctx,
             system,
@@ -237,7 +238,11 @@ mod tests {
     fn unknown_initial_state_names_are_listed() {
         let s = Session::load(&ModelSpec::new("sprung-pendulum")).unwrap();
         let e = s
-            .initial_state(&[("rr".into(), 1.0), ("theta'".into(), 0.1), ("zz".into(), 0.0)])
+            .initial_state(&[
+                ("rr".into(), 1.0),
+                ("theta'".into(), 0.1),
+                ("zz".into(), 0.0),
+            ])
             .unwrap_err();
         let m = e.to_string();
         assert!(m.contains("`rr`") && m.contains("`zz`"), "{m}");

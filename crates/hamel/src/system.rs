@@ -48,6 +48,8 @@ pub struct CompiledSystem {
     /// inputs `[t, q, u, u', p]`, outputs the constraint forces of prescribed coordinates
     constraints: Option<Tape>,
     constraint_names: Vec<String>,
+    /// The right-hand side is linear in the states (known when the Jacobian was compiled).
+    linear_in_states: Option<bool>,
 }
 
 struct Scratch {
@@ -186,9 +188,14 @@ impl CompiledSystem {
                     jout.push(ctx.diff(ki, xk));
                 }
             }
-            Some(Tape::compile(ctx, &inputs, &jout).map_err(err)?)
+            let linear = ctx.topo_order(&jout).iter().all(|e| !state.contains(e));
+            Some((Tape::compile(ctx, &inputs, &jout).map_err(err)?, linear))
         } else {
             None
+        };
+        let (jac, linear_in_states) = match jac {
+            Some((tape, linear)) => (Some(tape), Some(linear)),
+            None => (None, None),
         };
 
         let (constraints, constraint_names) = if eom.constraint_forces.is_empty() {
@@ -232,6 +239,7 @@ impl CompiledSystem {
             jac,
             constraints,
             constraint_names,
+            linear_in_states,
         })
     }
 
@@ -263,6 +271,11 @@ impl CompiledSystem {
     /// Whether exact Jacobians were compiled.
     pub fn has_jacobian(&self) -> bool {
         self.jac.is_some()
+    }
+
+    /// Whether `f` is linear in the states (`None` when no Jacobian was compiled to tell).
+    pub fn linear_in_states(&self) -> Option<bool> {
+        self.linear_in_states
     }
 
     /// Operations per right-hand-side evaluation after CSE (mass matrix, forcing, kinematics).
@@ -566,6 +579,7 @@ mod tests {
         let mut ctx = Context::new();
         let eom = spring_polar(&mut ctx);
         let sys = CompiledSystem::new(&mut ctx, &eom, true).unwrap();
+        assert_eq!(sys.linear_in_states(), Some(false));
         let p = [400.0, 2.0, 1.0];
         let x = [1.2, 0.3, 0.1, 0.7];
         let dx = sys.rhs(0.0, &x, &p);

@@ -38,7 +38,8 @@ pub enum StabilityBoundary {
     /// The imaginary axis (continuous-time eigenvalues); the right half-plane is shaded.
     #[default]
     ImaginaryAxis,
-    /// The unit circle (Floquet multipliers, discrete-time eigenvalues).
+    /// The unit circle (Floquet multipliers, discrete-time eigenvalues); both axes then
+    /// get the same scale.
     UnitCircle,
     /// No boundary.
     None,
@@ -144,8 +145,28 @@ impl<'l, 'a> LocusFigure<'l, 'a> {
             }
             StabilityBoundary::None => {}
         }
-        let xr = draw::axis_range(&locus.real_axis, draw::finite_range(xs), 0.06, title)?;
-        let yr = draw::axis_range(&locus.imag_axis, draw::finite_range(ys), 0.06, title)?;
+        let mut xr = draw::axis_range(&locus.real_axis, draw::finite_range(xs), 0.06, title)?;
+        let mut yr = draw::axis_range(&locus.imag_axis, draw::finite_range(ys), 0.06, title)?;
+        let free = locus.real_axis.range.is_none() && locus.imag_axis.range.is_none();
+        if locus.boundary == StabilityBoundary::UnitCircle && free {
+            // Equal scales, so the unit circle is round: widen the range that is too tight.
+            let fs = style.font_size;
+            let pw =
+                style.panel_width as f64 - 4.2 * fs - draw::y_tick_label_width(yr, style) as f64;
+            let ph = style.panel_height as f64 - 3.9 * fs;
+            if pw > 0.0 && ph > 0.0 {
+                let (ux, uy) = ((xr.1 - xr.0) / pw, (yr.1 - yr.0) / ph);
+                let widen = |r: (f64, f64), span: f64| {
+                    let c = 0.5 * (r.0 + r.1);
+                    (c - 0.5 * span, c + 0.5 * span)
+                };
+                if ux > uy {
+                    yr = widen(yr, ux * ph);
+                } else {
+                    xr = widen(xr, uy * pw);
+                }
+            }
+        }
         let param = draw::finite_range(finite().map(|p| p.parameter)).unwrap_or((0.0, 1.0));
         let param = if param.1 > param.0 {
             param
@@ -393,10 +414,34 @@ mod tests {
             mode: 0,
         }];
         let fl = RootLocus::multipliers(&mult, RootColouring::Mode(vec![]));
+        let png = dir.join("multipliers.png");
+        plot_root_locus(&png, "Floquet multipliers", &fl, &PlotStyle::default()).unwrap();
+        check_png(&png, 10_000);
         let p = dir.join("multipliers.svg");
         plot_root_locus(&p, "Floquet multipliers", &fl, &PlotStyle::default()).unwrap();
         check_svg(&p, &["Re(μ)", "mode 0"]);
         cleanup(&dir);
+    }
+
+    #[test]
+    fn multiplier_plot_has_equal_scales() {
+        let pts = [RootLocusPoint {
+            real: 0.5,
+            imag: 0.2,
+            parameter: 0.0,
+            mode: 0,
+        }];
+        let locus = RootLocus::multipliers(&pts, RootColouring::Mode(vec![]));
+        let style = PlotStyle::default();
+        let fig = LocusFigure::new("m", &locus, &style).unwrap();
+        let fs = style.font_size;
+        let pw =
+            style.panel_width as f64 - 4.2 * fs - draw::y_tick_label_width(fig.yr, &style) as f64;
+        let ph = style.panel_height as f64 - 3.9 * fs;
+        let ux = (fig.xr.1 - fig.xr.0) / pw;
+        let uy = (fig.yr.1 - fig.yr.0) / ph;
+        assert!((ux / uy - 1.0).abs() < 0.02, "{ux} {uy}");
+        assert!(fig.xr.0 <= -1.0 && fig.xr.1 >= 1.0 && fig.yr.0 <= -1.0 && fig.yr.1 >= 1.0);
     }
 
     #[test]

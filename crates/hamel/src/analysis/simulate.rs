@@ -1,0 +1,411 @@
+//! Time simulation of a model's nonlinear equations of motion.
+//!
+//! | setting | type | default | meaning |
+//! |---|---|---|---|
+//! | `t_end` | f64 | (required) | end time (s) |
+//! | `t_start` | f64 | 0 | start time (s) |
+//! | `method` | `dop853` \| `dopri5` \| `radau5` | `dop853` | integrator (`radau5` for stiff systems) |
+//! | `rtol` | f64 | 1e-9 | relative tolerance per step |
+//! | `atol` | f64 | 1e-12 | absolute tolerance per step (state units) |
+//! | `samples` | usize | 2001 | output points, equally spaced in time, sampled from the dense output (the solution does not depend on it) |
+//! | `max_steps` | usize | 1 000 000 | step attempts before the run is declared stuck |
+
+use super::{check_option, AnalysisError};
+use crate::plot::{plot_time_history, Axis, LineKind, PlotStyle, Signal, TimePanel};
+use crate::results::{OutputDir, Table};
+use crate::session::Session;
+use hamel_num::ode::{Dop853, Dopri5, Integrator, OdeOptions, OdeStats, Output, Radau5};
+use hamel_num::Dynamics;
+use serde::{Deserialize, Serialize};
+
+/// Integration method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum OdeMethod {
+    /// Dormand–Prince 8(5,3), explicit, adaptive.
+    #[default]
+    Dop853,
+    /// Dormand–Prince 5(4), explicit, adaptive.
+    Dopri5,
+    /// Radau IIA order 5, implicit (stiff systems).
+    Radau5,
+}
+
+impl OdeMethod {
+    /// Parse a command-line name.
+    pub fn from_name(s: &str) -> Option<OdeMethod> {
+        Some(match s {
+            "dop853" => OdeMethod::Dop853,
+            "dopri5" => OdeMethod::Dopri5,
+            "radau5" => OdeMethod::Radau5,
+            _ => return None,
+        })
+    }
+}
+
+fn default_samples() -> usize {
+    2001
+}
+fn default_rtol() -> f64 {
+    1e-9
+}
+fn default_atol() -> f64 {
+    1e-12
+}
+fn default_max_steps() -> usize {
+    1_000_000
+}
+
+/// Settings of [`simulate`] (see the module table).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateOptions {
+    pub t_end: f64,
+    #[serde(default)]
+    pub t_start: f64,
+    #[serde(default)]
+    pub method: OdeMethod,
+    #[serde(default = "default_rtol")]
+    pub rtol: f64,
+    #[serde(default = "default_atol")]
+    pub atol: f64,
+    #[serde(default = "default_samples")]
+    pub samples: usize,
+    #[serde(default = "default_max_steps")]
+    pub max_steps: usize,
+}
+
+impl SimulateOptions {
+    /// Defaults with end time `t_end` (s).
+    pub fn until(t_end: f64) -> SimulateOptions {
+        SimulateOptions {
+            t_end,
+            t_start: 0.0,
+            method: OdeMethod::default(),
+            rtol: default_rtol(),
+            atol: default_atol(),
+            samples: default_samples(),
+            max_steps: default_max_steps(),
+        }
+    }
+}
+
+/// A simulated time history.
+#[derive(Clone, Debug, Serialize)]
+pub struct Simulation {
+    pub model: String,
+    /// State names `[q..., u...]`.
+    pub state_names: Vec<String>,
+    /// Units of the states (empty where unknown).
+    pub state_units: Vec<String>,
+    /// Output times (s).
+    pub t: Vec<f64>,
+    /// States at the output times, row-major (`x[k * n + i]`).
+    pub x: Vec<f64>,
+    /// Names of the constraint forces of prescribed coordinates.
+    pub constraint_names: Vec<String>,
+    /// Constraint forces at the output times, row-major.
+    pub constraint_forces: Vec<f64>,
+    /// Final time reached (s) and state there.
+    pub t_final: f64,
+    pub x_final: Vec<f64>,
+    #[serde(skip)]
+    pub stats: OdeStats,
+}
+
+/// Units of the states from the model's coordinate units (`m` → `m`, `m/s`).
+pub fn state_units(session: &Session) -> Vec<String> {
+    let n = session.compiled.ndof();
+    let coord_unit = |name: &str| -> String {
+        session
+            .system
+            .coordinate_index(&session.ctx, name)
+            .and_then(|i| session.system.coordinate_units[i].clone())
+            .unwrap_or_default()
+    };
+    let names = session.state_names();
+    let mut units: Vec<String> = names[..n].iter().map(|c| coord_unit(c)).collect();
+    let quasi = session.eom.method == hamel_mech::Method::Quasi;
+    for s in &names[n..] {
+        let u = if quasi {
+            String::new()
+        } else {
+            let c = s.trim_end_matches('\'');
+            let cu = coord_unit(c);
+            if cu.is_empty() {
+                String::new()
+            } else {
+                format!("{cu}/s")
+            }
+        };
+        units.push(u);
+    }
+    units
+}
+
+/// Integrate the session's equations from `x0` with parameters `params`.
+pub fn simulate(
+    session: &Session,
+    x0: &[f64],
+    params: &[f64],
+    opts: &SimulateOptions,
+) -> Result<Simulation, AnalysisError> {
+    check_option(
+        "t_end",
+        opts.t_end,
+        opts.t_end != opts.t_start,
+        "a finite end time different from the start time",
+    )?;
+    check_option("t_start", opts.t_start, true, "a finite start time")?;
+    check_option(
+        "rtol",
+        opts.rtol,
+        opts.rtol > 0.0,
+        "a positive relative tolerance",
+    )?;
+    check_option(
+        "atol",
+        opts.atol,
+        opts.atol > 0.0,
+        "a positive absolute tolerance",
+    )?;
+    if opts.samples < 2 {
+        return Err(AnalysisError::BadOption {
+            name: "samples".into(),
+            value: opts.samples.to_string(),
+            expected: "at least 2 output points".into(),
+        });
+    }
+    let sys = &session.compiled;
+    sys.check_mass_matrix(opts.t_start, x0, params)
+        .map_err(crate::session::SessionError::from)?;
+    let ode = OdeOptions {
+        rtol: opts.rtol,
+        atol: opts.atol,
+        max_steps: opts.max_steps,
+        ..OdeOptions::default()
+    };
+    let k = opts.samples;
+    let times: Vec<f64> = (0..k)
+        .map(|i| opts.t_start + (opts.t_end - opts.t_start) * i as f64 / (k - 1) as f64)
+        .collect();
+    let span = (opts.t_start, opts.t_end);
+    let out = Output::At(&times);
+    let sol = match opts.method {
+        OdeMethod::Dop853 => Dop853::new(ode).solve(sys, params, span, x0, out, &[]),
+        OdeMethod::Dopri5 => Dopri5::new(ode).solve(sys, params, span, x0, out, &[]),
+        OdeMethod::Radau5 => Radau5::new(ode).solve_with_jacobian(sys, params, span, x0, out, &[]),
+    }
+    .map_err(|source| AnalysisError::Integration {
+        model: session.name().to_string(),
+        source,
+    })?;
+    let n = sys.nstates();
+    let mut constraint_forces = Vec::new();
+    for i in 0..sol.t.len() {
+        constraint_forces.extend(sys.constraint_forces(
+            sol.t[i],
+            &sol.x[i * n..(i + 1) * n],
+            params,
+        ));
+    }
+    Ok(Simulation {
+        model: session.name().to_string(),
+        state_names: sys.state_names(),
+        state_units: state_units(session),
+        t: sol.t,
+        x: sol.x,
+        constraint_names: sys.constraint_names().to_vec(),
+        constraint_forces,
+        t_final: sol.t_final,
+        x_final: sol.x_final,
+        stats: sol.stats,
+    })
+}
+
+impl Simulation {
+    /// History of state `i`.
+    pub fn series(&self, i: usize) -> Vec<f64> {
+        let n = self.state_names.len();
+        self.x.iter().skip(i).step_by(n).copied().collect()
+    }
+
+    /// History of constraint force `i`.
+    pub fn constraint_series(&self, i: usize) -> Vec<f64> {
+        let n = self.constraint_names.len();
+        self.constraint_forces
+            .iter()
+            .skip(i)
+            .step_by(n.max(1))
+            .copied()
+            .collect()
+    }
+
+    /// The table `t, states..., constraint forces...`.
+    pub fn table(&self) -> Table {
+        let mut t = Table::new()
+            .comment(format!("time history of {}", self.model))
+            .comment(format!(
+                "integration: {} steps, {} rejected, {} right-hand-side evaluations",
+                self.stats.steps, self.stats.rejected, self.stats.rhs_evals
+            ))
+            .column("t", "s", self.t.clone());
+        for (i, name) in self.state_names.iter().enumerate() {
+            t = t.column(name, &self.state_units[i], self.series(i));
+        }
+        for (i, name) in self.constraint_names.iter().enumerate() {
+            t = t.column(name, "", self.constraint_series(i));
+        }
+        t
+    }
+
+    /// `{"t": t_end, "state": {"r": …, "r'": …}}`.
+    pub fn final_json(&self) -> serde_json::Value {
+        let mut state = serde_json::Map::new();
+        for (name, v) in self.state_names.iter().zip(&self.x_final) {
+            state.insert(name.clone(), serde_json::json!(v));
+        }
+        serde_json::json!({"t": self.t_final, "state": state})
+    }
+
+    /// Write `STEM.csv`, `STEM.png` and `STEM.svg` (coordinates, speeds and constraint forces
+    /// in panels side by side).
+    pub fn write(&self, out: &OutputDir, stem: &str) -> Result<(), AnalysisError> {
+        out.write_csv(&format!("{stem}.csv"), &self.table())?;
+        let n = self.state_names.len() / 2;
+        let series: Vec<Vec<f64>> = (0..2 * n).map(|i| self.series(i)).collect();
+        let forces: Vec<Vec<f64>> = (0..self.constraint_names.len())
+            .map(|i| self.constraint_series(i))
+            .collect();
+        let unit_of = |idx: std::ops::Range<usize>| -> String {
+            let us: Vec<&String> = self.state_units[idx].iter().collect();
+            if us.iter().all(|u| *u == us[0]) {
+                us.first().map(|u| u.to_string()).unwrap_or_default()
+            } else {
+                String::new()
+            }
+        };
+        let mut panels = vec![
+            TimePanel {
+                title: "coordinates".into(),
+                time: &self.t,
+                time_axis: Axis::time(),
+                y_axis: Axis::new("coordinate", unit_of(0..n)),
+                signals: (0..n)
+                    .map(|i| Signal {
+                        name: self.state_names[i].clone(),
+                        values: &series[i],
+                        kind: LineKind::Solid,
+                    })
+                    .collect(),
+            },
+            TimePanel {
+                title: "speeds".into(),
+                time: &self.t,
+                time_axis: Axis::time(),
+                y_axis: Axis::new("speed", unit_of(n..2 * n)),
+                signals: (n..2 * n)
+                    .map(|i| Signal {
+                        name: self.state_names[i].clone(),
+                        values: &series[i],
+                        kind: LineKind::Solid,
+                    })
+                    .collect(),
+            },
+        ];
+        if !forces.is_empty() {
+            panels.push(TimePanel {
+                title: "constraint forces".into(),
+                time: &self.t,
+                time_axis: Axis::time(),
+                y_axis: Axis::new("generalised force", ""),
+                signals: self
+                    .constraint_names
+                    .iter()
+                    .zip(&forces)
+                    .map(|(name, v)| Signal {
+                        name: name.clone(),
+                        values: v,
+                        kind: LineKind::Solid,
+                    })
+                    .collect(),
+            });
+        }
+        let style = PlotStyle::default();
+        for ext in ["png", "svg"] {
+            let path = out.file_path(&format!("{stem}.{ext}"))?;
+            plot_time_history(&path, &self.model, &panels, &style)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::session::ModelSpec;
+
+    /// The sprung pendulum with gravity off and the angle prescribed at a constant rate is a
+    /// linear oscillator in r with ω² = k/m − Ω² about r* = k r0 / (k − m Ω²): the simulated
+    /// radius matches the closed form.
+    #[test]
+    fn constant_rate_pendulum_matches_the_closed_form() {
+        let mut spec = ModelSpec::new("sprung-pendulum");
+        spec.prescribe = vec![("theta".into(), "Omega*t".into())];
+        spec.set = vec![
+            ("Omega".into(), 3.0),
+            ("g".into(), 0.0),
+            ("zeta".into(), 0.0),
+        ];
+        let s = Session::load(&spec).unwrap();
+        let p = s.params.clone();
+        let get = |n: &str| p[s.param_index(n).unwrap()];
+        let (m, r0) = (get("m"), get("r0"));
+        let k = if let Ok(i) = s.param_index("k") {
+            p[i]
+        } else {
+            m * get("omega_n").powi(2)
+        };
+        let om = 3.0f64;
+        let w = (k / m - om * om).sqrt();
+        let rs = k * r0 / (k - m * om * om);
+        let x0 = s.initial_state(&[("r".into(), r0)]).unwrap();
+        let sim = simulate(&s, &x0, &p, &SimulateOptions::until(2.0)).unwrap();
+        let r = sim.series(0);
+        for (i, &t) in sim.t.iter().enumerate() {
+            let exact = rs + (r0 - rs) * (w * t).cos();
+            assert!(
+                (r[i] - exact).abs() < 1e-7 * r0.max(1.0),
+                "t = {t}: {} vs {exact}",
+                r[i]
+            );
+        }
+        // the torque the prescribed rotation needs: Q_theta = d/dt(m r² Ω) = 2 m r r' Ω
+        assert_eq!(sim.constraint_names, vec!["Q_theta".to_string()]);
+        let rd = sim.series(1);
+        let q = sim.constraint_series(0);
+        for i in 0..sim.t.len() {
+            let expect = 2.0 * m * r[i] * rd[i] * om;
+            assert!(
+                (q[i] - expect).abs() < 1e-8 * (1.0 + expect.abs()),
+                "{} vs {expect}",
+                q[i]
+            );
+        }
+        let j = sim.final_json();
+        assert!(j["state"]["r"].is_f64() && j["state"]["r'"].is_f64());
+    }
+
+    #[test]
+    fn bad_options_are_errors() {
+        let s = Session::load(&ModelSpec::new("sprung-pendulum")).unwrap();
+        let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
+        let p = s.params.clone();
+        let mut o = SimulateOptions::until(f64::NAN);
+        assert!(simulate(&s, &x0, &p, &o).is_err());
+        o.t_end = 1.0;
+        o.samples = 1;
+        let e = simulate(&s, &x0, &p, &o).unwrap_err();
+        assert!(e.to_string().contains("samples"), "{e}");
+    }
+}
