@@ -13,6 +13,10 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(6);
+    if let Some(big) = std::env::args().nth(2).and_then(|s| s.parse().ok()) {
+        big_sum(big);
+        return;
+    }
     let mut c = Context::new();
     let g = c.symbol("g");
     let th: Vec<ExprId> = (0..n).map(|i| c.coordinate(&format!("theta{i}"))).collect();
@@ -102,5 +106,41 @@ fn main() {
          mass matrix by coefficient {t_coeff:?} ({} entries); arena {} nodes",
         mass.len(),
         c.len()
+    );
+}
+
+/// Linear-time check on a big flat sum: `Σ_{i<n} c_i (x + y_i)`, expanded, differentiated,
+/// substituted, evaluated.
+fn big_sum(n: usize) {
+    let mut c = Context::new();
+    let x = c.symbol("x");
+    let t0 = Instant::now();
+    let terms: Vec<ExprId> = (0..n)
+        .map(|i| {
+            let ci = c.symbol(&format!("c{i}"));
+            let yi = c.symbol(&format!("y{i}"));
+            let s = c.add(x, yi);
+            c.mul(ci, s)
+        })
+        .collect();
+    let e = c.add_many(terms);
+    let t_build = t0.elapsed();
+    let t1 = Instant::now();
+    let ex = c.expand(e);
+    let t_expand = t1.elapsed();
+    let t2 = Instant::now();
+    let d = c.diff(ex, x);
+    let t_diff = t2.elapsed();
+    let t3 = Instant::now();
+    let z = c.symbol("z");
+    let s = c.subs(ex, &[(x, z)]);
+    let t_subs = t3.elapsed();
+    let t4 = Instant::now();
+    let v = c.eval(s, &|_| Some(1.0)).unwrap();
+    let t_eval = t4.elapsed();
+    println!(
+        "big sum n = {n}: build {t_build:?}, expand to {} terms {t_expand:?}, d/dx ({} terms) {t_diff:?}, subs {t_subs:?}, eval {t_eval:?} (= {v})",
+        c.terms(ex).len(),
+        c.terms(d).len()
     );
 }
