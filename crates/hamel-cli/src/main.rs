@@ -9,6 +9,10 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod expr_cmd;
+mod floquet_cmd;
+mod model_args;
+mod modes_cmd;
+mod simulate_cmd;
 
 /// Equations of motion, derived symbolically.
 #[derive(Parser, Debug)]
@@ -22,12 +26,21 @@ struct Cli {
 enum Commands {
     /// Work with one expression: simplify, differentiate, print as LaTeX, evaluate.
     Expr(expr_cmd::ExprArgs),
+    /// Integrate the equations of motion in time; CSV and plots of the states.
+    Simulate(simulate_cmd::SimulateArgs),
+    /// Equilibrium by Newton, then eigenvalues, frequencies, damping ratios and mode shapes.
+    Modes(modes_cmd::ModesArgs),
+    /// Floquet multipliers of time-periodic equations over one period.
+    Floquet(floquet_cmd::FloquetArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Commands::Expr(args) => expr_cmd::run(args),
+        Commands::Simulate(args) => simulate_cmd::run(args),
+        Commands::Modes(args) => modes_cmd::run(args),
+        Commands::Floquet(args) => floquet_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,64 @@
+//! `hamel floquet MODEL [--period T] [--json]`: Floquet multipliers of time-periodic
+//! equations (period inferred from the prescribed motion / explicit `t` when not given). JSON:
+//! `{"period": T, "multipliers": [[re, im], ...], "max_abs": m, "stable": bool}`.
+
+use crate::model_args::{out_dir, prepare_parent, ModelArgs, OutArgs};
+use clap::Args;
+use hamel::analysis::floquet::{floquet, FloquetSettings};
+use hamel::results::OutputDir;
+use std::error::Error;
+
+#[derive(Args, Debug)]
+pub struct FloquetArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The period (s); inferred from the equations when absent.
+    #[arg(long)]
+    pub period: Option<f64>,
+    /// Relative tolerance of the variational integration.
+    #[arg(long, default_value_t = 1e-10)]
+    pub rtol: f64,
+    /// Print the result as JSON.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub out: OutArgs,
+}
+
+pub fn run(args: FloquetArgs) -> Result<(), Box<dyn Error>> {
+    let (mut session, x0) = args.model.load()?;
+    let settings = FloquetSettings {
+        period: args.period,
+        rtol: args.rtol,
+        ..FloquetSettings::default()
+    };
+    let params = session.params.clone();
+    let rep = floquet(&mut session, &x0, &params, &settings)?;
+    if args.out.out.is_some() {
+        let path = out_dir(&args.out, session.name(), "floquet");
+        prepare_parent(&path)?;
+        let out = OutputDir::create(&path, args.out.force)?;
+        rep.write(&out, "floquet")?;
+        out.finish()?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&rep.json())?);
+    } else {
+        let r = &rep.result;
+        println!("period T = {} s", r.period);
+        for z in &r.multipliers {
+            println!(
+                "multiplier {:>+.9e} {:>+.9e}i  |mu| = {:.9}",
+                z.re,
+                z.im,
+                z.norm()
+            );
+        }
+        println!(
+            "det M = {:.9e}, exp(int tr A) = {:.9e}",
+            r.det_monodromy, r.liouville_det
+        );
+        println!("{}", if rep.stable() { "stable" } else { "unstable" });
+    }
+    Ok(())
+}

@@ -1,0 +1,144 @@
+//! Options shared by every subcommand that works on a model: which model, how to derive it,
+//! parameter values, prescribed motions, initial conditions, output folder.
+
+use clap::Args;
+use hamel::session::{ModelSpec, Session};
+use hamel_mech::Method;
+use std::error::Error;
+use std::path::PathBuf;
+
+/// A model and how to set it up.
+#[derive(Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// A built-in model name (see `hamel models`) or a path to a TOML model file.
+    pub model: String,
+    /// Derivation method: lagrange, whittaker, olsen or quasi.
+    #[arg(long, default_value = "lagrange")]
+    pub method: String,
+    /// Set a parameter: `--set name=value` (SI units; the value may be an expression of numbers, e.g. `2*pi`).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Prescribe a coordinate's motion: `--prescribe 'theta=Omega*t'`; new symbols become parameters.
+    #[arg(long = "prescribe", value_name = "COORD=EXPR")]
+    pub prescribe: Vec<String>,
+    /// Initial condition: `--initial r=1.1`, `--initial r'=0` (unnamed states start at 0).
+    #[arg(long = "initial", value_name = "STATE=VALUE")]
+    pub initial: Vec<String>,
+}
+
+/// Output folder options.
+#[derive(Args, Debug, Clone)]
+pub struct OutArgs {
+    /// Output folder (created; never over an existing one without --force).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace an existing output folder (only once the new results are complete).
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Split `name=value` at the first `=`.
+pub fn split_assignment<'a>(flag: &str, s: &'a str) -> Result<(&'a str, &'a str), Box<dyn Error>> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() && !v.trim().is_empty() => Ok((k.trim(), v.trim())),
+        _ => Err(format!("{flag} `{s}`: expected NAME=VALUE").into()),
+    }
+}
+
+/// A number given on the command line: a float, or an expression of numbers (`2*pi`, `1/3`).
+pub fn parse_number(what: &str, s: &str) -> Result<f64, Box<dyn Error>> {
+    if let Ok(v) = s.parse::<f64>() {
+        return Ok(v);
+    }
+    let mut ctx = hamel_sym::Context::new();
+    let e =
+        hamel_sym::parse(&mut ctx, s).map_err(|e| format!("{what}: `{s}` is not a number: {e}"))?;
+    let none = |_s: hamel_sym::SymbolId| None;
+    let v = ctx
+        .eval(e, &none)
+        .map_err(|e| format!("{what}: `{s}` is not a number: {e}"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{what}: `{s}` is {v}, expected a finite number").into())
+    }
+}
+
+/// `name=value` pairs with numeric values.
+pub fn parse_assignments(
+    flag: &str,
+    items: &[String],
+) -> Result<Vec<(String, f64)>, Box<dyn Error>> {
+    items
+        .iter()
+        .map(|s| {
+            let (k, v) = split_assignment(flag, s)?;
+            Ok((k.to_string(), parse_number(&format!("{flag} {k}"), v)?))
+        })
+        .collect()
+}
+
+impl ModelArgs {
+    /// The model specification.
+    pub fn spec(&self) -> Result<ModelSpec, Box<dyn Error>> {
+        let method = Method::from_name(&self.method).ok_or_else(|| {
+            format!(
+                "--method `{}`: expected one of lagrange, whittaker, olsen, quasi",
+                self.method
+            )
+        })?;
+        let prescribe = self
+            .prescribe
+            .iter()
+            .map(|s| {
+                split_assignment("--prescribe", s).map(|(k, v)| (k.to_string(), v.to_string()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(ModelSpec {
+            model: self.model.clone(),
+            method,
+            set: parse_assignments("--set", &self.set)?,
+            prescribe,
+            jacobian: true,
+        })
+    }
+
+    /// Load the session and its initial state.
+    pub fn load(&self) -> Result<(Session, Vec<f64>), Box<dyn Error>> {
+        let session = Session::load(&self.spec()?)?;
+        let initial = parse_assignments("--initial", &self.initial)?;
+        let x0 = session.initial_state(&initial)?;
+        Ok((session, x0))
+    }
+}
+
+/// The output folder: the one given, or `hamel-out/<model>-<analysis>`.
+pub fn out_dir(out: &OutArgs, model: &str, analysis: &str) -> PathBuf {
+    out.out.clone().unwrap_or_else(|| {
+        let stem: String = model
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' {
+                    c
+                } else {
+                    '-'
+                }
+            })
+            .collect();
+        PathBuf::from("hamel-out").join(format!("{stem}-{analysis}"))
+    })
+}
+
+/// Create the parent folders of an output folder.
+pub fn prepare_parent(path: &std::path::Path) -> Result<(), Box<dyn Error>> {
+    if let Some(p) = path.parent() {
+        if !p.as_os_str().is_empty() {
+            std::fs::create_dir_all(p)
+                .map_err(|e| format!("cannot create `{}`: {e}", p.display()))?;
+        }
+    }
+    Ok(())
+}

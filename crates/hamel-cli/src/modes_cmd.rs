@@ -1,0 +1,67 @@
+//! `hamel modes MODEL [--json]`: Newton equilibrium from `--initial`, then eigenvalues,
+//! frequencies, damping ratios and mode shapes of the linearised equations. JSON:
+//! `{"eigenvalues": [[re, im], ...], "modes": [{"frequency": f, "damping_ratio": z,
+//! "eigenvalue": [re, im], ...}], "stable": bool}` (frequency: damped, Hz).
+
+use crate::model_args::{out_dir, prepare_parent, ModelArgs, OutArgs};
+use clap::Args;
+use hamel::analysis::modes::{modes, ModesSettings};
+use hamel::results::OutputDir;
+use std::error::Error;
+
+#[derive(Args, Debug)]
+pub struct ModesArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Take the modes about the initial state as given (no Newton).
+    #[arg(long)]
+    pub no_equilibrium: bool,
+    /// Print the result as JSON.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub out: OutArgs,
+}
+
+pub fn run(args: ModesArgs) -> Result<(), Box<dyn Error>> {
+    let (session, x0) = args.model.load()?;
+    let settings = ModesSettings {
+        equilibrium: !args.no_equilibrium,
+        ..ModesSettings::default()
+    };
+    let rep = modes(&session, &x0, &session.params, &settings)?;
+    if let Some(_) = &args.out.out {
+        let path = out_dir(&args.out, session.name(), "modes");
+        prepare_parent(&path)?;
+        let out = OutputDir::create(&path, args.out.force)?;
+        rep.write(&out, "modes")?;
+        out.finish()?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&rep.json())?);
+    } else {
+        println!(
+            "{:>14} {:>14} {:>12} {:>10}  {}",
+            "Re", "Im", "freq [Hz]", "zeta", "stability"
+        );
+        for m in &rep.result.modes {
+            println!(
+                "{:>14.6e} {:>14.6e} {:>12.6} {:>10.6}  {:?}",
+                m.eigenvalue.re,
+                m.eigenvalue.im,
+                m.damped_frequency_hz,
+                m.damping_ratio,
+                m.stability
+            );
+        }
+        println!(
+            "{}",
+            if rep.result.stable {
+                "stable"
+            } else {
+                "unstable"
+            }
+        );
+    }
+    Ok(())
+}
