@@ -189,8 +189,16 @@ pub fn kinetic_energy_by_hand<const N: usize>(d: &FlexData<N>, inp: &[f64]) -> f
     let (sth, cth) = q[4].sin_cos();
     let (sph, cph) = q[5].sin_cos();
     let l = [
-        [cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps],
-        [cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps],
+        [
+            cth * cps,
+            sph * sth * cps - cph * sps,
+            cph * sth * cps + sph * sps,
+        ],
+        [
+            cth * sps,
+            sph * sth * sps + cph * cps,
+            cph * sth * sps - sph * cps,
+        ],
         [-sth, sph * cth, cph * cth],
     ];
     // body angular velocity from the Euler rates
@@ -236,8 +244,16 @@ pub fn momenta_by_hand<const N: usize>(d: &FlexData<N>, inp: &[f64], out: &mut [
     let (sth, cth) = q[4].sin_cos();
     let (sph, cph) = q[5].sin_cos();
     let l = [
-        [cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps],
-        [cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps],
+        [
+            cth * cps,
+            sph * sth * cps - cph * sps,
+            cph * sth * cps + sph * sps,
+        ],
+        [
+            cth * sps,
+            sph * sth * sps + cph * cps,
+            cph * sth * sps - sph * cps,
+        ],
         [-sth, sph * cth, cph * cth],
     ];
     let (psd, thd, phd) = (qd[3], qd[4], qd[5]);
@@ -305,10 +321,22 @@ pub fn sample_inputs(n: usize, seed: u64) -> Vec<f64> {
     let nq = 6 + n;
     let mut v = Vec::with_capacity(2 * nq + P_MASSES);
     for k in 0..nq {
-        v.push(if k < 3 { 10.0 * (next() - 0.5) } else if k < 6 { 2.0 * (next() - 0.5) } else { 0.1 * (next() - 0.5) });
+        v.push(if k < 3 {
+            10.0 * (next() - 0.5)
+        } else if k < 6 {
+            2.0 * (next() - 0.5)
+        } else {
+            0.1 * (next() - 0.5)
+        });
     }
     for k in 0..nq {
-        v.push(if k < 3 { 50.0 * (next() - 0.5) } else if k < 6 { next() - 0.5 } else { next() - 0.5 });
+        v.push(if k < 3 {
+            50.0 * (next() - 0.5)
+        } else if k < 6 {
+            next() - 0.5
+        } else {
+            next() - 0.5
+        });
     }
     for _ in 0..P_MASSES {
         v.push(5.0 + 7.0 * next());

@@ -11,7 +11,13 @@
 #[path = "flex_model.rs"]
 mod flex_model;
 
-#[allow(clippy::all, clippy::pedantic, unused_variables, unused_parens, non_snake_case)]
+#[allow(
+    clippy::all,
+    clippy::pedantic,
+    unused_variables,
+    unused_parens,
+    non_snake_case
+)]
 mod generated {
     include!("generated/flex_kinetic.rs");
 }
@@ -51,13 +57,13 @@ fn ns_per_eval(points: &[Vec<f64>], mut f: impl FnMut(&[f64]) -> f64) -> f64 {
                 black_box(f(black_box(p)));
             }
         }
-        if t0.elapsed() > Duration::from_millis(20) {
+        if t0.elapsed() > Duration::from_millis(5) {
             break;
         }
         reps *= 2;
     }
     let mut best = f64::INFINITY;
-    for _ in 0..7 {
+    for _ in 0..25 {
         let t0 = Instant::now();
         for _ in 0..reps {
             for p in points {
@@ -86,6 +92,8 @@ struct Row {
     ops_p: usize,
     work_t: usize,
     work_p: usize,
+    runs_t: usize,
+    runs_p: usize,
     // ns/eval: (tape, generated, hand)
     t_ns: (f64, f64, f64),
     p_ns: (f64, f64, f64),
@@ -197,19 +205,68 @@ fn row<const N: usize, const NI: usize, const NP: usize>(
         ops_p: tape_p.op_count(),
         work_t: tape_t.work_len(),
         work_p: tape_p.work_len(),
+        runs_t: tape_t.runs(),
+        runs_p: tape_p.runs(),
         t_ns: (t_tape, t_gen, t_hand),
         p_ns: (p_tape, p_gen, p_hand),
     }
 }
 
+/// Tape evaluation time against the scheduler's window (longer runs vs longer lifetimes).
+fn window_table<const N: usize>() {
+    let mut c = Context::new();
+    let model = FlexModel::build(&mut c, N);
+    let inputs = model.inputs();
+    let p = model.momenta(&mut c, model.t);
+    let points: Vec<Vec<f64>> = (1..=16).map(|s| sample_inputs(N, s)).collect();
+    println!("\nScheduling window, N = {N}: ns/eval (work length, runs)\n");
+    println!("| window | T | dT/dq' |");
+    println!("|---|---|---|");
+    for w in [1, 16, 48, 96, 256, 1024, usize::MAX / 4] {
+        let mut cells = Vec::new();
+        for outs in [vec![model.t], p.clone()] {
+            let tape = Tape::compile_with_window(&c, &inputs, &outs, w).unwrap();
+            let mut work = tape.work_buffer();
+            let mut o = vec![0.0; outs.len()];
+            let ns = ns_per_eval(&points, |x| {
+                tape.eval(x, &mut work, &mut o);
+                o[0]
+            });
+            cells.push(format!("{ns:.1} ({}, {})", tape.work_len(), tape.runs()));
+        }
+        println!("| {w} | {} | {} |", cells[0], cells[1]);
+    }
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    if std::env::args().any(|a| a == "--windows") {
+        window_table::<1>();
+        window_table::<8>();
+        return;
+    }
     let runs = if quick { 3 } else { 7 };
     let rows = vec![
-        row::<1, 22, 7>(runs, generated::flex1_kinetic_energy, generated::flex1_momenta),
-        row::<2, 24, 8>(runs, generated::flex2_kinetic_energy, generated::flex2_momenta),
-        row::<4, 28, 10>(runs, generated::flex4_kinetic_energy, generated::flex4_momenta),
-        row::<8, 36, 14>(runs, generated::flex8_kinetic_energy, generated::flex8_momenta),
+        row::<1, 22, 7>(
+            runs,
+            generated::flex1_kinetic_energy,
+            generated::flex1_momenta,
+        ),
+        row::<2, 24, 8>(
+            runs,
+            generated::flex2_kinetic_energy,
+            generated::flex2_momenta,
+        ),
+        row::<4, 28, 10>(
+            runs,
+            generated::flex4_kinetic_energy,
+            generated::flex4_momenta,
+        ),
+        row::<8, 36, 14>(
+            runs,
+            generated::flex8_kinetic_energy,
+            generated::flex8_momenta,
+        ),
     ];
     println!("\nStages, ms (median of {runs} runs on a fresh context)\n");
     println!("| N | build T | simplify T | dT/dq' (all) | compile T | compile dT/dq' | rust_source both |");
@@ -220,17 +277,31 @@ fn main() {
             r.n, r.build_ms, r.simplify_ms, r.diff_ms, r.compile_t_ms, r.compile_p_ms, r.codegen_ms
         );
     }
-    println!("\nSizes: DAG nodes and tape operations after CSE (work buffer length)\n");
-    println!("| N | DAG T | DAG simplify(T) | DAG dT/dq' | ops T | ops simplify(T) | ops dT/dq' | work T | work dT/dq' |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!(
+        "\nSizes: DAG nodes; tape operations after CSE, work buffer length, runs (dispatches)\n"
+    );
+    println!("| N | DAG T | DAG simplify(T) | DAG dT/dq' | ops T | ops simplify(T) | ops dT/dq' | work T | work dT/dq' | runs T | runs dT/dq' |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.n, r.dag_t, r.dag_ts, r.dag_p, r.ops_t, r.ops_ts, r.ops_p, r.work_t, r.work_p
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.n,
+            r.dag_t,
+            r.dag_ts,
+            r.dag_p,
+            r.ops_t,
+            r.ops_ts,
+            r.ops_p,
+            r.work_t,
+            r.work_p,
+            r.runs_t,
+            r.runs_p
         );
     }
-    println!("\nEvaluation, ns per call (best of 7 batches, 16 input points)\n");
-    println!("| N | what | tape | generated Rust | hand-written Rust | tape / hand | generated / hand |");
+    println!("\nEvaluation, ns per call (best of 25 batches of about 5 ms, 16 input points)\n");
+    println!(
+        "| N | what | tape | generated Rust | hand-written Rust | tape / hand | generated / hand |"
+    );
     println!("|---|---|---|---|---|---|---|");
     for r in &rows {
         for (what, (t, g, h)) in [("T", r.t_ns), ("dT/dq'", r.p_ns)] {

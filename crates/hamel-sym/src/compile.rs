@@ -19,7 +19,7 @@
 //! [`Tape::eval`] runs the tape without allocating. The same lowered program is printed as
 //! Rust source by [`crate::codegen::rust_source`].
 
-use crate::expr::{Context, ExprId, FxMap, Func, Node};
+use crate::expr::{Context, ExprId, Func, FxMap, Node};
 use crate::number::Number;
 
 /// Why a list of expressions cannot be compiled.
@@ -201,9 +201,7 @@ impl<'a> Lower<'a> {
         }
         // constant folding
         let mut cv = [0.0; 3];
-        if (0..n).all(|i| {
-            self.as_const(args[i]).map(|x| cv[i] = x).is_some()
-        }) {
+        if (0..n).all(|i| self.as_const(args[i]).map(|x| cv[i] = x).is_some()) {
             return self.constant(op.apply(cv[0], cv[1], cv[2]));
         }
         if let Some(&v) = self.vn.get(&(op, args)) {
@@ -515,7 +513,9 @@ pub(crate) fn lower(
         uses[o.index()] += 1;
     }
     let inline: Vec<bool> = (0..n)
-        .map(|i| uses[i] == 1 && add_parent[i] && matches!(ctx.node(ExprId(i as u32)), Node::Mul(_)))
+        .map(|i| {
+            uses[i] == 1 && add_parent[i] && matches!(ctx.node(ExprId(i as u32)), Node::Mul(_))
+        })
         .collect();
     let mut lw = Lower {
         ctx,
@@ -619,28 +619,187 @@ impl Program {
     }
 }
 
-/// One tape instruction: `work[dst] = op(work[a], work[b], work[c])`.
+/// One tape instruction: `work[dst] = op(work[a], work[b], work[c])` (the op is its segment's).
 #[derive(Clone, Copy, Debug)]
 struct Instr {
-    op: Op,
     dst: u32,
     a: u32,
     b: u32,
     c: u32,
 }
 
+/// A run of instructions with the same operation.
+#[derive(Clone, Copy, Debug)]
+struct Segment {
+    op: Op,
+    start: u32,
+    end: u32,
+}
+
 /// Many expressions compiled into one flat instruction tape (see the module docs).
 ///
-/// Evaluation reads the inputs in the order given to [`Tape::compile`], writes the outputs in
-/// their order, and needs a work buffer of at least [`Tape::work_len`] values.
+/// The instructions are scheduled by dependency level and grouped into runs of one operation,
+/// so evaluation is a short sequence of tight loops (one dispatch per run, not per
+/// instruction). Evaluation reads the inputs in the order given to [`Tape::compile`], writes
+/// the outputs in their order, and needs a work buffer of at least [`Tape::work_len`] values.
 #[derive(Clone, Debug)]
 pub struct Tape {
     n_inputs: usize,
     consts: Vec<f64>,
     code: Vec<Instr>,
+    segments: Vec<Segment>,
     out_slots: Vec<u32>,
     work_len: usize,
     op_count: usize,
+}
+
+/// Express the plain arithmetic through the two multiply-add forms, so the tape has few
+/// distinct operations and long runs: `a + b = a*1 + b`, `a - b = a - b*1`, `a*b = a*b + 0`,
+/// `a^2 = a*a + 0`, `-a = 0 - a*1`. Each is exact: multiplying by one and adding zero do not
+/// round (only the sign of a zero result can differ).
+fn merge_arithmetic(p: &Program) -> Program {
+    let mut defs = p.defs.clone();
+    let konst = |defs: &mut Vec<Def>, x: f64| -> u32 {
+        match defs
+            .iter()
+            .position(|d| matches!(d, Def::Const(y) if y.to_bits() == x.to_bits()))
+        {
+            Some(i) => i as u32,
+            None => {
+                defs.push(Def::Const(x));
+                (defs.len() - 1) as u32
+            }
+        }
+    };
+    let needs = |op: Op| matches!(op, Op::Add | Op::Sub | Op::Mul | Op::Sqr | Op::Neg);
+    if !defs
+        .iter()
+        .any(|d| matches!(d, Def::Op(op, _) if needs(*op)))
+    {
+        return p.clone();
+    }
+    let one = konst(&mut defs, 1.0);
+    let zero = konst(&mut defs, 0.0);
+    for d in defs.iter_mut() {
+        if let Def::Op(op, [a, b, _]) = *d {
+            *d = match op {
+                Op::Add => Def::Op(Op::MulAdd, [a, one, b]),
+                Op::Sub => Def::Op(Op::MulSub, [b, one, a]),
+                Op::Mul => Def::Op(Op::MulAdd, [a, b, zero]),
+                Op::Sqr => Def::Op(Op::MulAdd, [a, a, zero]),
+                Op::Neg => Def::Op(Op::MulSub, [a, one, zero]),
+                _ => continue,
+            };
+        }
+    }
+    Program {
+        defs,
+        outputs: p.outputs.clone(),
+        n_inputs: p.n_inputs,
+    }
+}
+
+/// How far (in instructions of the program order) the scheduler may reach ahead to extend a
+/// run of one operation: larger windows give longer runs but longer lifetimes.
+const SCHEDULE_WINDOW: usize = 96;
+
+/// Reorder the operations of `p` (already in a register-friendly order) into long runs of
+/// the same operation: greedy list scheduling that continues the current operation while a
+/// ready instance lies within `window` of the earliest unscheduled operation, and otherwise
+/// takes the earliest unscheduled operation (always ready). Returns value ids in the new order.
+fn group_schedule(p: &Program, window: usize) -> Vec<usize> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let nv = p.defs.len();
+    let ops: Vec<usize> = (0..nv)
+        .filter(|&i| matches!(p.defs[i], Def::Op(..)))
+        .collect();
+    let mut pos_of = vec![usize::MAX; nv];
+    for (k, &i) in ops.iter().enumerate() {
+        pos_of[i] = k;
+    }
+    let mut pending = vec![0u32; ops.len()];
+    let mut users: Vec<Vec<u32>> = vec![Vec::new(); ops.len()];
+    let mut code = vec![0u8; ops.len()];
+    const NOPS: usize = Op::Sign as usize + 1;
+    let mut ready: Vec<BinaryHeap<Reverse<u32>>> = vec![BinaryHeap::new(); NOPS];
+    for (k, &i) in ops.iter().enumerate() {
+        let Def::Op(op, a) = p.defs[i] else {
+            unreachable!()
+        };
+        code[k] = op as u8;
+        let mut seen: [usize; 3] = [usize::MAX; 3];
+        for (j, &x) in a[..op.arity()].iter().enumerate() {
+            let px = pos_of[x as usize];
+            if px != usize::MAX && !seen[..j].contains(&px) {
+                pending[k] += 1;
+                users[px].push(k as u32);
+            }
+            seen[j] = px;
+        }
+        if pending[k] == 0 {
+            ready[code[k] as usize].push(Reverse(k as u32));
+        }
+    }
+    let mut done = vec![false; ops.len()];
+    let mut avail = vec![0usize; ops.len()];
+    const LOOKAHEAD: usize = 8;
+    const LATENCY: usize = 4;
+    let mut frontier = 0usize;
+    let mut current = usize::MAX;
+    let mut out = Vec::with_capacity(ops.len());
+    while out.len() < ops.len() {
+        while done[frontier] {
+            frontier += 1;
+        }
+        let step = out.len();
+        // candidates of the current operation within the window; prefer one whose operands
+        // were computed a few instructions ago (independent neighbours overlap in the CPU)
+        let mut cand: Vec<u32> = Vec::new();
+        if let Some(h) = ready.get_mut(current) {
+            while cand.len() < LOOKAHEAD {
+                match h.peek() {
+                    Some(&Reverse(k)) if (k as usize) < frontier + window => {
+                        h.pop();
+                        cand.push(k);
+                    }
+                    _ => break,
+                }
+            }
+        }
+        let pick = if cand.is_empty() {
+            // the earliest unscheduled operation is ready: its operands come before it,
+            // and it is the smallest entry of its heap
+            let k = frontier;
+            current = code[k] as usize;
+            let Some(Reverse(top)) = ready[current].pop() else {
+                unreachable!("earliest operation is ready")
+            };
+            debug_assert_eq!(top as usize, k);
+            k
+        } else {
+            let j = cand
+                .iter()
+                .position(|&k| avail[k as usize] <= step)
+                .unwrap_or(0);
+            let k = cand.swap_remove(j);
+            for c in cand {
+                ready[current].push(Reverse(c));
+            }
+            k as usize
+        };
+        done[pick] = true;
+        out.push(ops[pick]);
+        for &u in &users[pick] {
+            let u = u as usize;
+            avail[u] = avail[u].max(step + LATENCY);
+            pending[u] -= 1;
+            if pending[u] == 0 {
+                ready[code[u] as usize].push(Reverse(u as u32));
+            }
+        }
+    }
+    out
 }
 
 impl Tape {
@@ -653,18 +812,34 @@ impl Tape {
         outputs: &[ExprId],
     ) -> Result<Tape, CompileError> {
         let prog = lower(ctx, inputs, outputs)?;
-        Ok(Tape::from_program(&prog))
+        Ok(Tape::from_program(&prog, SCHEDULE_WINDOW))
     }
 
-    fn from_program(p: &Program) -> Tape {
+    /// [`Tape::compile`] with a given scheduling window (for tuning; see the benchmark).
+    #[doc(hidden)]
+    pub fn compile_with_window(
+        ctx: &Context,
+        inputs: &[ExprId],
+        outputs: &[ExprId],
+        window: usize,
+    ) -> Result<Tape, CompileError> {
+        let prog = lower(ctx, inputs, outputs)?;
+        Ok(Tape::from_program(&prog, window))
+    }
+
+    fn from_program(p0: &Program, window: usize) -> Tape {
+        let op_count = p0.op_count();
+        let merged = merge_arithmetic(p0);
+        let p = &merged;
         let ni = p.n_inputs;
         let nv = p.defs.len();
-        // last use of every value (outputs live to the end)
+        let order = group_schedule(p, window);
+        // last use of every value in that order (outputs live to the end)
         let mut last = vec![0usize; nv];
-        for (i, d) in p.defs.iter().enumerate() {
-            if let Def::Op(op, a) = d {
+        for (pos, &i) in order.iter().enumerate() {
+            if let Def::Op(op, a) = p.defs[i] {
                 for &x in &a[..op.arity()] {
-                    last[x as usize] = i;
+                    last[x as usize] = pos;
                 }
             }
         }
@@ -686,22 +861,22 @@ impl Tape {
         }
         let mut next = (ni + consts.len()) as u32;
         let mut free: Vec<u32> = Vec::new();
-        let mut code = Vec::new();
-        let mut op_count = 0;
-        for (i, d) in p.defs.iter().enumerate() {
-            let Def::Op(op, a) = *d else { continue };
+        let mut code = Vec::with_capacity(order.len());
+        let mut segments: Vec<Segment> = Vec::new();
+        for (pos, &i) in order.iter().enumerate() {
+            let Def::Op(op, a) = p.defs[i] else {
+                continue;
+            };
             let n = op.arity();
             let mut s = [0u32; 3];
             for k in 0..n {
                 s[k] = slot[a[k] as usize];
             }
             // operands whose life ends here free their slot before the result is placed
+            // (an instruction reads its operands before it writes its result)
             for k in 0..n {
                 let x = a[k] as usize;
-                if last[x] == i
-                    && matches!(p.defs[x], Def::Op(..))
-                    && !a[..k].contains(&a[k])
-                {
+                if last[x] == pos && matches!(p.defs[x], Def::Op(..)) && !a[..k].contains(&a[k]) {
                     free.push(slot[x]);
                 }
             }
@@ -710,9 +885,16 @@ impl Tape {
                 next - 1
             });
             slot[i] = dst;
-            op_count += op.flops();
+            let at = code.len() as u32;
+            match segments.last_mut() {
+                Some(sg) if sg.op == op => sg.end = at + 1,
+                _ => segments.push(Segment {
+                    op,
+                    start: at,
+                    end: at + 1,
+                }),
+            }
             code.push(Instr {
-                op,
                 dst,
                 a: s[0],
                 b: s[1],
@@ -723,6 +905,7 @@ impl Tape {
             n_inputs: ni,
             consts,
             code,
+            segments,
             out_slots: p.outputs.iter().map(|&o| slot[o as usize]).collect(),
             work_len: next as usize,
             op_count,
@@ -747,6 +930,26 @@ impl Tape {
     /// Number of instructions.
     pub fn len(&self) -> usize {
         self.code.len()
+    }
+
+    /// Number of runs of one operation the instructions are grouped into (one dispatch each).
+    pub fn runs(&self) -> usize {
+        self.segments.len()
+    }
+
+    /// Instruction counts per operation name (for diagnostics and tuning).
+    pub fn op_histogram(&self) -> Vec<(String, usize)> {
+        let mut h: Vec<(String, usize)> = Vec::new();
+        for sg in &self.segments {
+            let name = format!("{:?}", sg.op);
+            let n = (sg.end - sg.start) as usize;
+            match h.iter_mut().find(|(k, _)| *k == name) {
+                Some(e) => e.1 += n,
+                None => h.push((name, n)),
+            }
+        }
+        h.sort_by(|a, b| b.1.cmp(&a.1));
+        h
     }
 
     /// Whether the tape has no instructions (every output is an input or a constant).
@@ -784,36 +987,43 @@ impl Tape {
         work[..ni].copy_from_slice(inputs);
         work[ni..ni + self.consts.len()].copy_from_slice(&self.consts);
         let w = work.as_mut_ptr();
-        for ins in &self.code {
-            // SAFETY: `from_program` assigns every slot below `work_len` (inputs, constants,
-            // then registers), the operands of an instruction are the used slots of its op's
-            // arity, and `work.len() >= work_len` was asserted above.
-            unsafe {
-                let r = |i: u32| *w.add(i as usize);
-                let v = match ins.op {
-                    Op::Add => r(ins.a) + r(ins.b),
-                    Op::Sub => r(ins.a) - r(ins.b),
-                    Op::Mul => r(ins.a) * r(ins.b),
-                    Op::Div => r(ins.a) / r(ins.b),
-                    Op::Neg => -r(ins.a),
-                    Op::Recip => 1.0 / r(ins.a),
-                    Op::Sqr => {
-                        let x = r(ins.a);
-                        x * x
+        macro_rules! run {
+            ($code:expr, |$x:ident, $y:ident, $z:ident| $e:expr) => {
+                for ins in $code {
+                    // SAFETY: `from_program` gives every slot a value below `work_len`
+                    // (inputs, constants, then registers; unused operands are slot 0, which
+                    // exists whenever an instruction does), and `work.len() >= work_len`
+                    // was asserted above.
+                    unsafe {
+                        let $x = *w.add(ins.a as usize);
+                        let $y = *w.add(ins.b as usize);
+                        let $z = *w.add(ins.c as usize);
+                        *w.add(ins.dst as usize) = $e;
                     }
-                    Op::Sqrt => r(ins.a).sqrt(),
-                    Op::Powf => r(ins.a).powf(r(ins.b)),
-                    Op::MulAdd => r(ins.a) * r(ins.b) + r(ins.c),
-                    Op::MulSub => r(ins.c) - r(ins.a) * r(ins.b),
-                    Op::Sin => r(ins.a).sin(),
-                    Op::Cos => r(ins.a).cos(),
-                    Op::Tan => r(ins.a).tan(),
-                    Op::Exp => r(ins.a).exp(),
-                    Op::Ln => r(ins.a).ln(),
-                    Op::Abs => r(ins.a).abs(),
-                    Op::Sign => Func::Sign.eval(r(ins.a)),
-                };
-                *w.add(ins.dst as usize) = v;
+                }
+            };
+        }
+        for sg in &self.segments {
+            let code = &self.code[sg.start as usize..sg.end as usize];
+            match sg.op {
+                Op::Add => run!(code, |a, b, _c| a + b),
+                Op::Sub => run!(code, |a, b, _c| a - b),
+                Op::Mul => run!(code, |a, b, _c| a * b),
+                Op::Div => run!(code, |a, b, _c| a / b),
+                Op::Neg => run!(code, |a, _b, _c| -a),
+                Op::Recip => run!(code, |a, _b, _c| 1.0 / a),
+                Op::Sqr => run!(code, |a, _b, _c| a * a),
+                Op::Sqrt => run!(code, |a, _b, _c| a.sqrt()),
+                Op::Powf => run!(code, |a, b, _c| a.powf(b)),
+                Op::MulAdd => run!(code, |a, b, c| a * b + c),
+                Op::MulSub => run!(code, |a, b, c| c - a * b),
+                Op::Sin => run!(code, |a, _b, _c| a.sin()),
+                Op::Cos => run!(code, |a, _b, _c| a.cos()),
+                Op::Tan => run!(code, |a, _b, _c| a.tan()),
+                Op::Exp => run!(code, |a, _b, _c| a.exp()),
+                Op::Ln => run!(code, |a, _b, _c| a.ln()),
+                Op::Abs => run!(code, |a, _b, _c| a.abs()),
+                Op::Sign => run!(code, |a, _b, _c| Func::Sign.eval(a)),
             }
         }
         for (o, &s) in outputs.iter_mut().zip(&self.out_slots) {
@@ -837,8 +1047,8 @@ pub(crate) fn is_rust_identifier(name: &str) -> bool {
         "extern", "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod",
         "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super",
         "trait", "true", "type", "unsafe", "use", "where", "while", "abstract", "become", "box",
-        "do", "final", "macro", "override", "priv", "try", "typeof", "unsized", "virtual",
-        "yield", "_",
+        "do", "final", "macro", "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
+        "_",
     ];
     let mut chars = name.chars();
     let Some(first) = chars.next() else {

@@ -313,5 +313,8 @@ fn most_random_points_are_compared() {
     eprintln!("tape: {tp} comparisons in {tc} cases; derivatives: {dp} in {dc}");
     // per case: about 2.5 outputs x 4 points for the tape, 3 x 3 for the gradient
     assert!(tp >= 3 * tc, "only {tp} comparisons in {tc} tape cases");
-    assert!(dp >= 2 * dc, "only {dp} comparisons in {dc} derivative cases");
+    assert!(
+        dp >= 2 * dc,
+        "only {dp} comparisons in {dc} derivative cases"
+    );
 }
