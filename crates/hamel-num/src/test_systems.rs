@@ -13,6 +13,7 @@
 //! | [`Logistic`] | x | r (1/s) | x = 1 / (1 + (1/x₀ - 1) e^{-rt}) |
 //! | [`ForcedDuffing`] | y, y' | δ, α, β, γ, ω | period 2π/ω; tr J = -δ; for β = 0 a closed-form periodic orbit |
 //! | [`Blowup`] | x | — | x' = x², x = x₀ / (1 - x₀ t) blows up at t = 1/x₀ |
+//! | [`VanDerPol`] | y, y' | μ (-) | relaxation period ≈ (3 - 2 ln 2) μ + 7.014 μ^(-1/3) for large μ |
 
 use crate::dynamics::{Dynamics, Jacobian, Periodic};
 
@@ -307,6 +308,52 @@ impl Dynamics for Blowup {
 impl Jacobian for Blowup {
     fn jacobian_into(&self, _t: f64, x: &[f64], _p: &[f64], jac: &mut [f64]) {
         jac[0] = 2.0 * x[0];
+    }
+}
+
+/// Van der Pol oscillator `y'' - μ (1 - y²) y' + y = 0`; parameters `[mu]`; states `[y, y']`.
+/// Stiff for large μ. Known fact: the limit-cycle period for large μ is
+/// `T ≈ (3 - 2 ln 2) μ + 3 α μ^(-1/3)` with `α = 2.338107` (first zero of -Ai)
+/// (Dorodnitsyn 1947; see Bender & Orszag, *Advanced Mathematical Methods*, §11.2).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct VanDerPol;
+
+impl VanDerPol {
+    /// Asymptotic relaxation-oscillation period for large `mu`.
+    pub fn relaxation_period(mu: f64) -> f64 {
+        (3.0 - 2.0 * std::f64::consts::LN_2) * mu
+            + 3.0 * 2.338_107_410_459_767 * mu.powf(-1.0 / 3.0)
+    }
+}
+
+impl Dynamics for VanDerPol {
+    fn nstates(&self) -> usize {
+        2
+    }
+    fn nparams(&self) -> usize {
+        1
+    }
+    fn rhs_into(&self, _t: f64, x: &[f64], p: &[f64], dx: &mut [f64]) {
+        dx[0] = x[1];
+        dx[1] = p[0] * (1.0 - x[0] * x[0]) * x[1] - x[0];
+    }
+    fn state_names(&self) -> Vec<String> {
+        names(&["y", "y'"])
+    }
+    fn param_names(&self) -> Vec<String> {
+        names(&["mu"])
+    }
+}
+
+impl Jacobian for VanDerPol {
+    fn jacobian_into(&self, _t: f64, x: &[f64], p: &[f64], jac: &mut [f64]) {
+        let mu = p[0];
+        jac.copy_from_slice(&[
+            0.0,
+            1.0,
+            -2.0 * mu * x[0] * x[1] - 1.0,
+            mu * (1.0 - x[0] * x[0]),
+        ]);
     }
 }
 

@@ -6,7 +6,7 @@ use hamel_num::ode::{
     Solution,
 };
 use hamel_num::test_systems::{
-    references, Blowup, HarmonicOscillator, Logistic, Reference, StiffLinear,
+    references, Blowup, HarmonicOscillator, Logistic, Reference, StiffLinear, VanDerPol,
 };
 use hamel_num::Dynamics;
 
@@ -438,5 +438,33 @@ fn tighter_tolerance_means_more_steps_and_smaller_error() {
             sol.stats.steps
         );
         last = (sol.stats.steps, err);
+    }
+}
+
+#[test]
+fn radau5_on_stiff_van_der_pol_matches_the_relaxation_period() {
+    // mu = 1000: the asymptotic period (Dorodnitsyn) is 1614.41; its next correction is
+    // O(ln(mu)/mu) ~ 1e-2, so the measured period must agree to 1e-4 (0.16).
+    let mu = 1000.0;
+    let ev = [Event::new("y rising through 0", |_t, x: &[f64]| x[0]).crossing(Crossing::Rising)];
+    for exact_jacobian in [true, false] {
+        let integ = Radau5::new(OdeOptions::with_tolerances(1e-7, 1e-9));
+        let span = (0.0, 3.2 * 1614.0);
+        let sol = if exact_jacobian {
+            integ.solve_with_jacobian(&VanDerPol, &[mu], span, &[2.0, 0.0], Output::Final, &ev)
+        } else {
+            integ.solve(&VanDerPol, &[mu], span, &[2.0, 0.0], Output::Final, &ev)
+        }
+        .unwrap();
+        let t: Vec<f64> = sol.events.iter().map(|h| h.t).collect();
+        assert!(t.len() >= 2, "{t:?}");
+        let period = t[t.len() - 1] - t[t.len() - 2];
+        let expected = VanDerPol::relaxation_period(mu);
+        println!("exact J {exact_jacobian}: period {period:.4}, asymptotic {expected:.4}, steps {}, rejected {}", sol.stats.steps, sol.stats.rejected);
+        assert!(
+            (period - expected).abs() < 1e-4 * expected,
+            "period {period}, expected {expected}"
+        );
+        assert!(sol.stats.steps < 20_000, "{} steps", sol.stats.steps);
     }
 }
