@@ -434,12 +434,24 @@ mod tests {
         let locus = RootLocus::multipliers(&pts, RootColouring::Mode(vec![]));
         let style = PlotStyle::default();
         let fig = LocusFigure::new("m", &locus, &style).unwrap();
-        let fs = style.font_size;
-        let pw =
-            style.panel_width as f64 - 4.2 * fs - draw::y_tick_label_width(fig.yr, &style) as f64;
-        let ph = style.panel_height as f64 - 3.9 * fs;
-        let ux = (fig.xr.1 - fig.xr.0) / pw;
-        let uy = (fig.yr.1 - fig.yr.0) / ph;
+        super::super::fonts().unwrap();
+        // Measure the real plotting rectangle of a chart on a panel-sized area.
+        let (w, h) = (style.panel_width, style.panel_height);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let chart = draw::build_chart(
+            &root,
+            "",
+            &locus.real_axis,
+            &locus.imag_axis,
+            (fig.xr, fig.yr),
+            None,
+            &style,
+        )
+        .unwrap();
+        let ((x0, y0), (x1, y1)) = draw::plot_rect(&chart, &root);
+        let ux = (fig.xr.1 - fig.xr.0) / (x1 - x0) as f64;
+        let uy = (fig.yr.1 - fig.yr.0) / (y1 - y0) as f64;
         assert!((ux / uy - 1.0).abs() < 0.02, "{ux} {uy}");
         assert!(fig.xr.0 <= -1.0 && fig.xr.1 >= 1.0 && fig.yr.0 <= -1.0 && fig.yr.1 >= 1.0);
     }
