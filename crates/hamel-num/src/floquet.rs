@@ -66,7 +66,7 @@ impl Default for ShootingOptions {
 /// | setting | type | default | meaning |
 /// |---|---|---|---|
 /// | `period` | f64 | NaN (must be set) | period `T` of the system (s) |
-/// | `method` | [`FloquetMethod`] | adaptive DOP853, rtol 1e-10, atol 1e-12 | integration of the variational equations |
+/// | `method` | [`FloquetMethod`] | adaptive DOP853, rtol 1e-10, atol 1e-12, no blow-up bound | integration of the variational equations |
 /// | `linear_in_states` | bool | false | the system is linear in `x`: skip the base solution, evaluate `J(t, x0)` |
 /// | `shooting` | Option<[`ShootingOptions`]> | None | find the periodic orbit from `base_state` first |
 /// | `check_period` | bool | false | verify `f(t + T) = f(t)` at sample times and states |
@@ -94,6 +94,8 @@ impl Default for FloquetOptions {
             method: FloquetMethod::Adaptive(OdeOptions {
                 rtol: 1e-10,
                 atol: 1e-12,
+                // Monodromy entries of unstable systems are legitimately large.
+                blowup_bound: f64::INFINITY,
                 ..OdeOptions::default()
             }),
             linear_in_states: false,
