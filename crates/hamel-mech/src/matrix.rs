@@ -28,7 +28,9 @@ pub enum MatrixError {
     #[error("matrix is {rows}×{cols}, not square")]
     NotSquare { rows: usize, cols: usize },
     /// The determinant simplifies to zero identically.
-    #[error("matrix is singular: its determinant is identically zero (rows {rows:?} are dependent)")]
+    #[error(
+        "matrix is singular: its determinant is identically zero (rows {rows:?} are dependent)"
+    )]
     Singular {
         /// Rows of the singular diagonal block (0-based).
         rows: Vec<usize>,
@@ -147,7 +149,11 @@ impl Matrix {
     }
 
     /// Apply `f` to every entry.
-    pub fn map(&self, ctx: &mut Context, mut f: impl FnMut(&mut Context, ExprId) -> ExprId) -> Matrix {
+    pub fn map(
+        &self,
+        ctx: &mut Context,
+        mut f: impl FnMut(&mut Context, ExprId) -> ExprId,
+    ) -> Matrix {
         let data = self.data.iter().map(|&e| f(ctx, e)).collect();
         Matrix::new(self.rows, self.cols, data)
     }
@@ -359,7 +365,11 @@ fn bareiss(ctx: &mut Context, a: &Matrix) -> ExprId {
             if ctx.is_zero(e) {
                 continue;
             }
-            let size = if ctx.as_number(e).is_some() { 0 } else { ctx.dag_size(&[e]) };
+            let size = if ctx.as_number(e).is_some() {
+                0
+            } else {
+                ctx.dag_size(&[e])
+            };
             if best.is_none_or(|(_, s)| size < s) {
                 best = Some((i, size));
             }
@@ -389,5 +399,196 @@ fn bareiss(ctx: &mut Context, a: &Matrix) -> ExprId {
         ctx.neg(d)
     } else {
         d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hamel_sym::{parse, SymbolId};
+
+    fn m(ctx: &mut Context, rows: &[&[&str]]) -> Matrix {
+        let rows: Vec<Vec<ExprId>> = rows
+            .iter()
+            .map(|r| r.iter().map(|s| parse(ctx, s).expect("parses")).collect())
+            .collect();
+        Matrix::from_rows(&rows)
+    }
+
+    /// The 3-2-1 direction-cosine matrix L_bi (NED to body).
+    fn l_bi(ctx: &mut Context) -> Matrix {
+        m(
+            ctx,
+            &[
+                &["cos(th)*cos(ps)", "cos(th)*sin(ps)", "-sin(th)"],
+                &[
+                    "sin(ph)*sin(th)*cos(ps) - cos(ph)*sin(ps)",
+                    "sin(ph)*sin(th)*sin(ps) + cos(ph)*cos(ps)",
+                    "sin(ph)*cos(th)",
+                ],
+                &[
+                    "cos(ph)*sin(th)*cos(ps) + sin(ph)*sin(ps)",
+                    "cos(ph)*sin(th)*sin(ps) - sin(ph)*cos(ps)",
+                    "cos(ph)*cos(th)",
+                ],
+            ],
+        )
+    }
+
+    #[test]
+    fn rotation_matrix_inverts_to_its_transpose_exactly() {
+        let mut ctx = Context::new();
+        let l = l_bi(&mut ctx);
+        assert_eq!(l.determinant(&mut ctx).unwrap(), Context::ONE);
+        let inv = l.inverse(&mut ctx).unwrap();
+        let lt = l.transpose();
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!(
+                    ctx.equivalent(inv.get(i, j), lt.get(i, j)),
+                    "inverse({i},{j})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn euler_rate_matrix_has_det_cos_theta_and_a_true_inverse() {
+        let mut ctx = Context::new();
+        // rows p q r, columns psi' theta' phi'
+        let a = m(
+            &mut ctx,
+            &[
+                &["-sin(th)", "0", "1"],
+                &["cos(th)*sin(ph)", "cos(ph)", "0"],
+                &["cos(th)*cos(ph)", "-sin(ph)", "0"],
+            ],
+        );
+        let d = a.determinant(&mut ctx).unwrap();
+        let expect = parse(&mut ctx, "-cos(th)").unwrap();
+        assert!(ctx.equivalent(d, expect));
+        let g = a.inverse(&mut ctx).unwrap();
+        let prod = a.mul(&mut ctx, &g);
+        for i in 0..3 {
+            for j in 0..3 {
+                let want = if i == j { Context::ONE } else { Context::ZERO };
+                let e = ctx.simplify(prod.get(i, j));
+                assert_eq!(e, want, "(A G)({i},{j})");
+            }
+        }
+        // psi' = (q sin φ + r cos φ)/cos θ: only 1/cos θ as a denominator
+        let psi_dot = parse(&mut ctx, "sin(ph)/cos(th)").unwrap();
+        assert!(ctx.equivalent(g.get(0, 1), psi_dot));
+    }
+
+    #[test]
+    fn singular_matrix_is_reported_with_its_block() {
+        let mut ctx = Context::new();
+        let a = m(
+            &mut ctx,
+            &[
+                &["1", "0", "0"],
+                &["0", "sin(x)^2", "cos(x)^2"],
+                &["0", "1 - cos(x)^2", "1 - sin(x)^2"],
+            ],
+        );
+        assert!(!a.is_invertible(&mut ctx));
+        match a.inverse(&mut ctx) {
+            Err(MatrixError::Singular { rows }) => assert_eq!(rows, vec![1, 2]),
+            other => panic!("expected singular, got {other:?}"),
+        }
+        let r = Matrix::zeros(2, 3);
+        assert!(matches!(
+            r.determinant(&mut ctx),
+            Err(MatrixError::NotSquare { rows: 2, cols: 3 })
+        ));
+    }
+
+    #[test]
+    fn bareiss_determinant_of_a_dense_5x5_matches_numeric_elimination() {
+        let mut ctx = Context::new();
+        let rows: Vec<Vec<String>> = (0..5)
+            .map(|i| {
+                (0..5)
+                    .map(|j| match (i + 2 * j) % 4 {
+                        0 => format!("a + {}", i * j + 1),
+                        1 => format!("sin(b)*{}", i + j + 1),
+                        2 => format!("c^2 - {}", j),
+                        _ => format!("{} + a*c", 2 * i + 1),
+                    })
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<Vec<&str>> = rows
+            .iter()
+            .map(|r| r.iter().map(|s| s.as_str()).collect())
+            .collect();
+        let slices: Vec<&[&str]> = refs.iter().map(|r| r.as_slice()).collect();
+        let a = m(&mut ctx, &slices);
+        assert_eq!(a.diagonal_blocks(&ctx).len(), 1);
+        let d = a.determinant(&mut ctx).unwrap();
+        let (sa, sb, sc) = (
+            ctx.symbol_id(ctx.lookup("a").unwrap()).unwrap(),
+            ctx.symbol_id(ctx.lookup("b").unwrap()).unwrap(),
+            ctx.symbol_id(ctx.lookup("c").unwrap()).unwrap(),
+        );
+        for (va, vb, vc) in [(0.3, 1.1, -0.7), (1.7, -0.4, 0.9)] {
+            let val = |s: SymbolId| {
+                Some(if s == sa {
+                    va
+                } else if s == sb {
+                    vb
+                } else if s == sc {
+                    vc
+                } else {
+                    return None;
+                })
+            };
+            let mut x: Vec<Vec<f64>> = (0..5)
+                .map(|i| {
+                    (0..5)
+                        .map(|j| ctx.eval(a.get(i, j), &val).unwrap())
+                        .collect()
+                })
+                .collect();
+            // partial-pivoting Gaussian elimination
+            let mut det = 1.0;
+            for k in 0..5 {
+                let p = (k..5)
+                    .max_by(|&i, &j| x[i][k].abs().total_cmp(&x[j][k].abs()))
+                    .unwrap();
+                if p != k {
+                    x.swap(p, k);
+                    det = -det;
+                }
+                det *= x[k][k];
+                for i in k + 1..5 {
+                    let f = x[i][k] / x[k][k];
+                    for j in k..5 {
+                        x[i][j] -= f * x[k][j];
+                    }
+                }
+            }
+            let sym = ctx.eval(d, &val).unwrap();
+            assert!(
+                (sym - det).abs() <= 1e-9 * (1.0 + det.abs()),
+                "{sym} vs {det}"
+            );
+        }
+    }
+
+    #[test]
+    fn diagonal_blocks_split_translation_rotation_and_modes() {
+        let mut ctx = Context::new();
+        let a = m(
+            &mut ctx,
+            &[
+                &["1", "0", "x", "0"],
+                &["0", "2", "0", "y"],
+                &["z", "0", "3", "0"],
+                &["0", "0", "0", "4"],
+            ],
+        );
+        assert_eq!(a.diagonal_blocks(&ctx), vec![vec![0, 2], vec![1, 3]]);
     }
 }

@@ -47,7 +47,9 @@ pub enum QuasiError {
     #[error("quasi-velocity name `{name}` collides with the {what} `{name}`; choose another name")]
     NameCollision { name: String, what: &'static str },
     /// A quasi-velocity definition is not linear in the coordinate rates.
-    #[error("quasi-velocity `{name}` is not linear in the coordinate rates q': term `{term}` {why}")]
+    #[error(
+        "quasi-velocity `{name}` is not linear in the coordinate rates q': term `{term}` {why}"
+    )]
     NotLinear {
         name: String,
         term: String,
@@ -226,7 +228,11 @@ pub fn quasi_velocities(
         .iter()
         .zip(defs)
         .map(|(nm, (_, def))| match ctx.lookup(nm) {
-            Some(e) if e == *def && ctx.symbol_id(e).is_some_and(|s| is_rate_of(ctx, coords, s)) => e,
+            Some(e)
+                if e == *def && ctx.symbol_id(e).is_some_and(|s| is_rate_of(ctx, coords, s)) =>
+            {
+                e
+            }
             _ => ctx.coordinate(nm),
         })
         .collect();
@@ -292,6 +298,7 @@ fn check_linear(
 
 /// The Hamel coefficients `γ[l][r][s] = Σ_ij (∂A_li/∂q_j − ∂A_lj/∂q_i) G_ir G_js`, simplified.
 /// `γ^l_rs = −γ^l_sr`.
+#[allow(clippy::needless_range_loop)] // index notation of the formulas
 pub fn hamel_coefficients(
     ctx: &mut Context,
     coords: &[ExprId],
@@ -345,6 +352,7 @@ fn curl_of_a(ctx: &mut Context, coords: &[ExprId], a: &Matrix) -> Vec<Matrix> {
 /// Boltzmann–Hamel equations of `sys` in the quasi-velocities `defs` (name, `u_r` as a linear
 /// expression in `q'`). With no definitions the quasi-velocities are the rates themselves
 /// (`u = q'`, speeds `q'`), and the result is Lagrange's equations.
+#[allow(clippy::needless_range_loop)] // index notation of the formulas
 pub fn boltzmann_hamel(
     ctx: &mut Context,
     sys: &HamelSystem,
@@ -352,7 +360,11 @@ pub fn boltzmann_hamel(
 ) -> Result<EquationsOfMotion, QuasiError> {
     let q = sys.coordinates.clone();
     let n = q.len();
-    assert_eq!(sys.generalized_forces.len(), n, "one generalised force per coordinate");
+    assert_eq!(
+        sys.generalized_forces.len(),
+        n,
+        "one generalised force per coordinate"
+    );
     let rates = coordinate_rates(ctx, &q);
     let mut used = vec![sys.kinetic, sys.potential, sys.dissipation];
     used.extend_from_slice(&sys.generalized_forces);
@@ -360,7 +372,10 @@ pub fn boltzmann_hamel(
         QuasiVelocities {
             names: rates
                 .iter()
-                .map(|&r| ctx.symbol_name(ctx.symbol_id(r).expect("symbol")).to_string())
+                .map(|&r| {
+                    ctx.symbol_name(ctx.symbol_id(r).expect("symbol"))
+                        .to_string()
+                })
                 .collect(),
             speeds: rates.clone(),
             definitions: rates.clone(),
@@ -526,7 +541,9 @@ pub fn derive(
             .prescribed
             .iter()
             .map(|&(i, _)| {
-                let s = ctx.symbol_id(sys.coordinates[i]).expect("coordinate symbol");
+                let s = ctx
+                    .symbol_id(sys.coordinates[i])
+                    .expect("coordinate symbol");
                 ctx.symbol_name(s).to_string()
             })
             .collect();

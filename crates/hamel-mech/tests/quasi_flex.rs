@@ -181,9 +181,7 @@ fn flexible_body_quasi_agrees_with_inertial_lagrange_n2() {
             let text = to_text(&ctx, e);
             for a in ["psi", "theta", "phi", "x", "y", "z"] {
                 assert!(
-                    !ctx.free_symbols(e)
-                        .iter()
-                        .any(|&s| ctx.symbol_name(s) == a),
+                    !ctx.free_symbols(e).iter().any(|&s| ctx.symbol_name(s) == a),
                     "M entry depends on {a}: {text}"
                 );
             }
@@ -213,9 +211,8 @@ fn perfect_flat_airplane() -> String {
         let py = format!(
             "y + cos(theta)*sin(psi)*{bx} + (sin(phi)*sin(theta)*sin(psi) + cos(phi)*cos(psi))*{by} + (cos(phi)*sin(theta)*sin(psi) - sin(phi)*cos(psi))*{bz}"
         );
-        let pz = format!(
-            "z - sin(theta)*{bx} + sin(phi)*cos(theta)*{by} + cos(phi)*cos(theta)*{bz}"
-        );
+        let pz =
+            format!("z - sin(theta)*{bx} + sin(phi)*cos(theta)*{by} + cos(phi)*cos(theta)*{bz}");
         gravity.push(format!("({pz})"));
         masses.push_str(&format!(
             "[[masses]]\nmass = \"m\"\nposition = [\"{px}\", \"{py}\", \"{pz}\"]\n"
