@@ -88,7 +88,40 @@ pub fn cases() -> Vec<Case> {
             &[],
             &[Method::Lagrange, Method::Whittaker],
         ),
+        // --- quasi-coordinates (Boltzmann–Hamel) cases, added by the quasi helper ---
+        case(
+            "rigid-aircraft (body axes u v w p q r)",
+            builtin("rigid-aircraft"),
+            &[],
+            &[Method::Lagrange, Method::Whittaker, Method::Quasi],
+        ),
+        case(
+            "flex-1 in body axes",
+            flex_quasi(1),
+            &[],
+            &[Method::Lagrange, Method::Quasi],
+        ),
+        case(
+            "sprung-pendulum, no [quasi]: u = q'",
+            builtin("sprung-pendulum"),
+            &[],
+            &[Method::Lagrange, Method::Quasi],
+        ),
+        // --- end of quasi cases ---
     ]
+}
+
+/// flex-N with the body-axis quasi-velocities of `rigid-aircraft` and modal speeds
+/// `deta_i = eta_i'` (distinct symbols: `coordinate_accelerations` zeroes the speeds before
+/// reading `q'`, so a rate that is its own speed would be clobbered there).
+fn flex_quasi(n: usize) -> Model {
+    let mut m = flex(n);
+    let rigid = builtin("rigid-aircraft");
+    m.quasi = rigid.quasi.clone();
+    for i in 1..=n {
+        m.quasi.push((format!("deta{i}"), format!("eta{i}'")));
+    }
+    m
 }
 
 /// Symbol values: a random state plus overrides.
