@@ -140,6 +140,43 @@ fn main() {
         flutter_point(&us, &g),
     ));
 
+    // 3b. the same without balancing (how much of the per-matrix cost balancing is)
+    let (tm, g) = time(|| {
+        let mut qr = HessenbergQr::new(4);
+        qr.balance = false;
+        let (mut a, mut re, mut im) = ([0.0; 16], [0.0; 4], [0.0; 4]);
+        us.iter()
+            .map(|&u| {
+                ts.state_matrix(u, &mut a);
+                qr.eigenvalues(&a, &mut re, &mut im).unwrap();
+                re.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect::<Vec<f64>>()
+    });
+    rows.push((
+        "hamel HessenbergQr loop, no balancing (1 thread)".into(),
+        tm,
+        flutter_point(&us, &g),
+    ));
+
+    // 3c. building A(U) alone (the floor under every variant)
+    let (tm, g) = time(|| {
+        let mut a = [0.0; 16];
+        us.iter()
+            .map(|&u| {
+                ts.state_matrix(u, &mut a);
+                std::hint::black_box(&a);
+                a[10] + a[15]
+            })
+            .collect::<Vec<f64>>()
+    });
+    let _ = g;
+    rows.push((
+        "(floor) building A(U) only (1 thread)".into(),
+        tm,
+        (f64::NAN, f64::NAN),
+    ));
+
     // 4. in-process baseline: faer general eigenvalues, allocating per point, 1 thread
     let (tm, g) = time(|| {
         let mut a = [0.0; 16];

@@ -308,6 +308,11 @@ pub struct HessenbergQr {
     h: Vec<f64>,
     /// Maximum QR sweeps per eigenvalue before giving up (default 60; exceptional shifts at 10, 20, …).
     pub max_iterations: usize,
+    /// Total QR sweeps spent by the last call (diagnostic).
+    pub last_sweeps: usize,
+    /// Balance (diagonal similarity scaling) before the reduction (default true); turn off only
+    /// for matrices known to be well scaled.
+    pub balance: bool,
 }
 
 impl HessenbergQr {
@@ -316,6 +321,8 @@ impl HessenbergQr {
             n,
             h: vec![0.0; n * n],
             max_iterations: 60,
+            last_sweeps: 0,
+            balance: true,
         }
     }
 
@@ -340,9 +347,18 @@ impl HessenbergQr {
         );
         check_finite(a, n)?;
         self.h.copy_from_slice(a);
-        balance(&mut self.h, n);
+        if self.balance {
+            balance(&mut self.h, n);
+        }
         elmhes(&mut self.h, n);
-        hqr(&mut self.h, n, re, im, self.max_iterations)
+        hqr(
+            &mut self.h,
+            n,
+            re,
+            im,
+            self.max_iterations,
+            &mut self.last_sweeps,
+        )
     }
 }
 
@@ -456,7 +472,9 @@ fn hqr(
     wr: &mut [f64],
     wi: &mut [f64],
     max_its: usize,
+    sweeps: &mut usize,
 ) -> Result<(), LinalgError> {
+    *sweeps = 0;
     macro_rules! a {
         ($i:expr, $j:expr) => {
             a[($i - 1) * n + ($j - 1)]
@@ -531,6 +549,7 @@ fn hqr(
                         w = -0.4375 * s * s;
                     }
                     its += 1;
+                    *sweeps += 1;
                     let mut m = nn - 2;
                     let mut z;
                     loop {

@@ -128,3 +128,18 @@ proptest! {
         prop_assert!(isum.abs() <= 1e-12 * n as f64 * an);
     }
 }
+
+#[test]
+fn generalized_eigenvalues_of_a_mass_stiffness_pair() {
+    // K v = λ M v for the 2-mass chain (wall –k– m –k– m): λ = ω² = (k/m)(3 ∓ √5)/2
+    let (m, k) = (2.0, 3.0);
+    let kk = [2.0 * k, -k, -k, k];
+    let mm = [m, 0.0, 0.0, m];
+    let mut l = hamel_num::linalg::generalized_eigenvalues(&kk, &mm, 2).unwrap();
+    l.sort_by(|a, b| a.re.total_cmp(&b.re));
+    let s5 = 5.0f64.sqrt();
+    let want = [k / m * (3.0 - s5) / 2.0, k / m * (3.0 + s5) / 2.0];
+    for (g, w) in l.iter().zip(want) {
+        assert!((g.re - w).abs() < 1e-12 * w && g.im.abs() < 1e-12, "{l:?}");
+    }
+}

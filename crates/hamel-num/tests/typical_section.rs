@@ -145,12 +145,14 @@ fn sweep_reproduces_the_peer_first_unstable_speed() {
     // every point agrees with faer's general eigenvalue solver
     let mut qr = HessenbergQr::new(4);
     let (mut re, mut im) = ([0.0; 4], [0.0; 4]);
+    let mut sweeps = 0;
     for k in (0..10000).step_by(97) {
         let mut a = [0.0; 16];
         ts.state_matrix(range.value(k), &mut a);
         let mut f = eigenvalues(&a, 4, Par::Seq).unwrap();
         f.sort_by(|x, y| hamel_num::modes::eigenvalue_order(*x, *y));
         qr.eigenvalues(&a, &mut re, &mut im).unwrap();
+        sweeps += qr.last_sweeps;
         for (z, w) in d.at(k).iter().zip(&f) {
             assert!(
                 (z.re - w.re).abs() < 1e-10 && (z.im - w.im).abs() < 1e-10,
@@ -159,4 +161,9 @@ fn sweep_reproduces_the_peer_first_unstable_speed() {
             );
         }
     }
+    // 104 matrices; a 4x4 needs a handful of double-shift sweeps (diagnostic, and a bound
+    // that would catch a shift strategy that stopped converging quadratically)
+    let mean = sweeps as f64 / 104.0;
+    eprintln!("mean QR sweeps per 4x4 matrix: {mean}");
+    assert!(mean < 12.0, "{mean}");
 }
