@@ -20,9 +20,9 @@
 //! (values compared after rounding to 40 mantissa bits, ≈ 12 significant digits, so round-off
 //! does not reorder).
 
-use crate::dynamics::Dynamics;
+use crate::dynamics::{Dynamics, Jacobian};
 use crate::linalg::{eigen, Complex, DenseMatrix, LinalgError};
-use crate::linearize::{linearize, LinearizeError, LinearizeOptions};
+use crate::linearize::{linearize, linearize_exact, LinearizeError, LinearizeOptions};
 use faer::{c64, Par};
 use serde::{Deserialize, Serialize};
 
@@ -277,5 +277,17 @@ pub fn modes<D: Dynamics + ?Sized>(
     opts: &ModesOptions,
 ) -> Result<ModesResult, ModesError> {
     let lin = linearize(sys, t, x, p, &[], &opts.linearize)?;
+    modes_of_matrix(&lin.a, &lin.state_names, opts)
+}
+
+/// Modes of `sys` linearised about `(t, x, p)` with the model's exact [`Jacobian`].
+pub fn modes_exact<D: Jacobian + ?Sized>(
+    sys: &D,
+    t: f64,
+    x: &[f64],
+    p: &[f64],
+    opts: &ModesOptions,
+) -> Result<ModesResult, ModesError> {
+    let lin = linearize_exact(sys, t, x, p, &[], &opts.linearize)?;
     modes_of_matrix(&lin.a, &lin.state_names, opts)
 }

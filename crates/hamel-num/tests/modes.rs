@@ -6,8 +6,8 @@
 mod lin_models;
 
 use hamel_num::linalg::DenseMatrix;
-use hamel_num::modes::{modes, modes_of_matrix, ModeStability, ModesOptions};
-use lin_models::{Chain2, Oscillator};
+use hamel_num::modes::{modes, modes_exact, modes_of_matrix, ModeStability, ModesOptions};
+use lin_models::{Chain2, Oscillator, TorquedPendulum};
 
 fn osc(m: f64, c: f64, k: f64) -> [f64; 5] {
     [m, c, k, 0.0, 0.0]
@@ -192,4 +192,36 @@ fn wrong_shape_and_bad_options_are_errors() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("`c`"), "{err}");
+}
+
+#[test]
+fn pendulum_modes_from_the_exact_jacobian() {
+    // about θ = 0 with c = 0.2: A = [[0, 1], [−1, −0.2]], ω_n = 1 rad/s, ζ = c/2 = 0.1 (exactly,
+    // no finite differences involved)
+    let r = modes_exact(
+        &TorquedPendulum,
+        0.0,
+        &[0.0, 0.0],
+        &[0.2, 0.0],
+        &ModesOptions::default(),
+    )
+    .unwrap();
+    for m in &r.modes {
+        assert!((m.natural_frequency_rad_s - 1.0).abs() < 1e-14);
+        assert!((m.damping_ratio - 0.1).abs() < 1e-14);
+    }
+    // about the inverted position θ = π: a saddle, one real root +0.905 (divergence)
+    let r = modes_exact(
+        &TorquedPendulum,
+        0.0,
+        &[std::f64::consts::PI, 0.0],
+        &[0.2, 0.0],
+        &ModesOptions::default(),
+    )
+    .unwrap();
+    let want = -0.1 + (0.01f64 + 1.0).sqrt();
+    let u: Vec<_> = r.unstable_modes().collect();
+    assert_eq!(u.len(), 1);
+    assert_eq!(u[0].stability, ModeStability::Divergence);
+    assert!((u[0].growth_rate - want).abs() < 1e-12);
 }
