@@ -400,7 +400,9 @@ pub fn boltzmann_hamel(
     };
     // T*(q, u, t)
     let t_star = subs_u(ctx, sys.kinetic);
-    let t_star = ctx.simplify(t_star);
+    // the canonical trigonometric normal form (one pass; `simplify` would also try the other
+    // reductions, which costs 5x on the flexible body and is only needed for presentation)
+    let t_star = ctx.trig_normal(t_star);
     let time = ctx.time();
     let mut cache = DiffCache::new();
     // π_r = ∂T*/∂u_r
