@@ -33,93 +33,118 @@ pub fn depends_on_time(ctx: &Context, roots: &[ExprId]) -> bool {
     ctx.topo_order(roots).contains(&t)
 }
 
+/// The periodic functions of `t` in a set of expressions: for each, the symbolic slope of its
+/// argument (its angular frequency once parameters are bound) and whether it is a tangent.
+/// Built once (it differentiates, so it needs the context mutably); evaluated for any
+/// parameter values without mutation (so sweeps can run in parallel).
+#[derive(Clone, Debug)]
+pub struct PeriodicTerms {
+    terms: Vec<(ExprId, bool, String)>,
+}
+
+impl PeriodicTerms {
+    /// Collect the periodic functions of `t` in `roots`; an error when `t` occurs elsewhere.
+    pub fn of(ctx: &mut Context, roots: &[ExprId]) -> Result<PeriodicTerms, PeriodError> {
+        let t = ctx.time();
+        let order = ctx.topo_order(roots);
+        if !order.contains(&t) {
+            return Err(PeriodError::Autonomous);
+        }
+        // nodes that depend on t
+        let mut dep = vec![false; ctx.len()];
+        for &e in &order {
+            dep[e.index()] = e == t || ctx.children(e).iter().any(|c| dep[c.index()]);
+        }
+        // walk from the roots; stop at periodic functions, complain about t elsewhere
+        let mut terms: Vec<(ExprId, bool, String)> = Vec::new();
+        let mut stack: Vec<ExprId> = roots.to_vec();
+        let mut seen = vec![false; ctx.len()];
+        while let Some(e) = stack.pop() {
+            if !dep[e.index()] || std::mem::replace(&mut seen[e.index()], true) {
+                continue;
+            }
+            match ctx.node(e).clone() {
+                Node::Func(f @ (Func::Sin | Func::Cos | Func::Tan), arg) => {
+                    let slope = ctx.diff(arg, t);
+                    if depends_on_time(ctx, &[slope]) {
+                        // a function of something periodic is periodic: the argument must be
+                        stack.push(arg);
+                        continue;
+                    }
+                    let context = hamel_sym::print::to_text(ctx, e);
+                    terms.push((slope, f == Func::Tan, context));
+                }
+                Node::Sym(_) => {
+                    return Err(PeriodError::NotPeriodic {
+                        context: "t".to_string(),
+                    });
+                }
+                Node::Func(..) | Node::Pow(..) | Node::Add(_) | Node::Mul(_) => {
+                    // t met directly under anything but a periodic function: not periodic
+                    let mut kids = Vec::new();
+                    ctx.push_children(e, &mut kids);
+                    if kids.contains(&t) {
+                        return Err(PeriodError::NotPeriodic {
+                            context: hamel_sym::print::to_text(ctx, e),
+                        });
+                    }
+                    stack.extend(kids);
+                }
+                Node::Num(_) | Node::Undefined => {}
+            }
+        }
+        Ok(PeriodicTerms { terms })
+    }
+
+    /// The period (s) with symbol values from `value`: the least common multiple of the
+    /// functions' periods.
+    pub fn period(
+        &self,
+        ctx: &Context,
+        value: &dyn Fn(SymbolId) -> Option<f64>,
+    ) -> Result<f64, PeriodError> {
+        let mut frequencies = Vec::with_capacity(self.terms.len());
+        let mut periods = Vec::with_capacity(self.terms.len());
+        for (slope, tan, context) in &self.terms {
+            let w = ctx
+                .eval(*slope, value)
+                .map_err(|err| PeriodError::Unbound {
+                    context: context.clone(),
+                    message: err.to_string(),
+                })?
+                .abs();
+            if !(w.is_finite() && w > 0.0) {
+                return Err(PeriodError::BadFrequency {
+                    context: context.clone(),
+                    value: w,
+                });
+            }
+            frequencies.push(w);
+            periods.push(if *tan { PI / w } else { 2.0 * PI / w });
+        }
+        let base = periods.iter().cloned().fold(f64::NAN, f64::max);
+        // every period must divide k·base for the smallest k <= 64 that works
+        'k: for k in 1..=64u32 {
+            let cand = base * k as f64;
+            for &p in &periods {
+                let ratio = cand / p;
+                if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) {
+                    continue 'k;
+                }
+            }
+            return Ok(cand);
+        }
+        Err(PeriodError::Incommensurate { frequencies })
+    }
+}
+
 /// The period (s) of `roots` as functions of `t`, with symbol values from `value`.
 pub fn infer_period(
     ctx: &mut Context,
     roots: &[ExprId],
     value: &dyn Fn(SymbolId) -> Option<f64>,
 ) -> Result<f64, PeriodError> {
-    let t = ctx.time();
-    let order = ctx.topo_order(roots);
-    if !order.contains(&t) {
-        return Err(PeriodError::Autonomous);
-    }
-    // nodes that depend on t
-    let mut dep = vec![false; ctx.len()];
-    for &e in &order {
-        dep[e.index()] = e == t || ctx.children(e).iter().any(|c| dep[c.index()]);
-    }
-    // walk from the roots; stop at periodic functions, complain about t elsewhere
-    let mut frequencies: Vec<(f64, bool, String)> = Vec::new();
-    let mut stack: Vec<ExprId> = roots.to_vec();
-    let mut seen = vec![false; ctx.len()];
-    while let Some(e) = stack.pop() {
-        if !dep[e.index()] || std::mem::replace(&mut seen[e.index()], true) {
-            continue;
-        }
-        match ctx.node(e).clone() {
-            Node::Func(f @ (Func::Sin | Func::Cos | Func::Tan), arg) => {
-                let context = hamel_sym::print::to_text(ctx, e);
-                let slope = ctx.diff(arg, t);
-                if depends_on_time(ctx, &[slope]) {
-                    // a function of something periodic is periodic: the argument must be
-                    stack.push(arg);
-                    continue;
-                }
-                let w = ctx
-                    .eval(slope, value)
-                    .map_err(|err| PeriodError::Unbound {
-                        context: context.clone(),
-                        message: err.to_string(),
-                    })?
-                    .abs();
-                if !(w.is_finite() && w > 0.0) {
-                    return Err(PeriodError::BadFrequency { context, value: w });
-                }
-                frequencies.push((w, f == Func::Tan, context));
-            }
-            Node::Sym(_) => {
-                // t itself, outside any periodic function: find the enclosing context lazily
-                return Err(PeriodError::NotPeriodic {
-                    context: "t".to_string(),
-                });
-            }
-            Node::Func(..) | Node::Pow(..) | Node::Add(_) | Node::Mul(_) => {
-                // t inside exp(t), t^2, Omega*t (not under sin/cos) ... keep descending: the
-                // error is raised where t is met outside a periodic function
-                let mut kids = Vec::new();
-                ctx.push_children(e, &mut kids);
-                if let Some(&k) = kids.iter().find(|k| **k == t) {
-                    let _ = k;
-                    return Err(PeriodError::NotPeriodic {
-                        context: hamel_sym::print::to_text(ctx, e),
-                    });
-                }
-                stack.extend(kids);
-            }
-            Node::Num(_) | Node::Undefined => {}
-        }
-    }
-    // each function's period; the system's period is their least common multiple
-    let periods: Vec<f64> = frequencies
-        .iter()
-        .map(|(w, tan, _)| if *tan { PI / w } else { 2.0 * PI / w })
-        .collect();
-    let base = periods.iter().cloned().fold(f64::NAN, f64::max);
-    // every period must divide some multiple k·base: find the smallest k ≤ 64 that works
-    'k: for k in 1..=64u32 {
-        let cand = base * k as f64;
-        for &p in &periods {
-            let ratio = cand / p;
-            if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) {
-                continue 'k;
-            }
-        }
-        return Ok(cand);
-    }
-    Err(PeriodError::Incommensurate {
-        frequencies: frequencies.iter().map(|f| f.0).collect(),
-    })
+    PeriodicTerms::of(ctx, roots)?.period(ctx, value)
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 //! ModelSpec --load/build--> hamel_mech::System --derive--> EquationsOfMotion --compile--> CompiledSystem
 //! ```
 
-use crate::period::{depends_on_time, infer_period, PeriodError};
+use crate::period::{depends_on_time, PeriodError, PeriodicTerms};
 use crate::system::{bind_parameters, BindError, CompiledSystem, SystemError};
 use hamel_mech::{BuildOptions, EquationsOfMotion, MechError, Method, System};
 use hamel_num::Dynamics;
@@ -184,10 +184,47 @@ impl Session {
         depends_on_time(&self.ctx, &self.rhs_expressions())
     }
 
-    /// The period of the equations read off the expressions, with `params` bound (see
-    /// [`crate::period`]).
-    pub fn infer_period(&mut self, params: &[f64]) -> Result<f64, SessionError> {
+    /// Whether the equations, with parameter values `params`, change with time: structurally
+    /// (no `t` in them: no), else checked numerically at a few states and times, so that a
+    /// term like `m*g*cos(Omega*t)` with `g = 0` does not count.
+    pub fn varies_in_time(&self, x0: &[f64], params: &[f64]) -> bool {
+        if !self.is_time_dependent() {
+            return false;
+        }
+        let n = self.compiled.nstates();
+        let mut seed = 0x9e3779b97f4a7c15u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..3 {
+            let x: Vec<f64> = x0
+                .iter()
+                .map(|v| v + 0.5 * (rnd() - 0.5) * (1.0 + v.abs()))
+                .collect();
+            let f0 = self.compiled.rhs(0.0, &x, params);
+            for _ in 0..3 {
+                let t = 10.0 * rnd() + 0.1;
+                let f1 = self.compiled.rhs(t, &x, params);
+                let scale = f0.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
+                if (0..n).any(|i| !((f1[i] - f0[i]).abs() <= 1e-12 * scale)) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// The periodic functions of time in the equations (see [`crate::period`]).
+    pub fn periodic_terms(&mut self) -> Result<PeriodicTerms, SessionError> {
         let roots = self.rhs_expressions();
+        Ok(PeriodicTerms::of(&mut self.ctx, &roots)?)
+    }
+
+    /// The period (s) of the equations with `params` bound, from [`Session::periodic_terms`].
+    pub fn period_of(&self, terms: &PeriodicTerms, params: &[f64]) -> Result<f64, SessionError> {
         let names = self.compiled.param_names();
         let ids: Vec<(SymbolId, f64)> = names
             .iter()
@@ -200,7 +237,13 @@ impl Session {
             })
             .collect();
         let value = move |s: SymbolId| ids.iter().find(|(k, _)| *k == s).map(|(_, v)| *v);
-        Ok(infer_period(&mut self.ctx, &roots, &value)?)
+        Ok(terms.period(&self.ctx, &value)?)
+    }
+
+    /// The period of the equations read off the expressions, with `params` bound.
+    pub fn infer_period(&mut self, params: &[f64]) -> Result<f64, SessionError> {
+        let terms = self.periodic_terms()?;
+        self.period_of(&terms, params)
     }
 }
 

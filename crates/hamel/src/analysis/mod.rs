@@ -7,10 +7,12 @@
 //! | time simulation | [`simulate`] | any model |
 //! | equilibrium + modes | [`modes`] | time-invariant equations |
 //! | Floquet multipliers | [`floquet`] | time-periodic equations |
+//! | sweeps, boundaries, charts | [`stability`] | either of the two above at each point |
 
 pub mod floquet;
 pub mod modes;
 pub mod simulate;
+pub mod stability;
 
 use crate::plot::PlotError;
 use crate::results::OutputError;
@@ -52,6 +54,13 @@ pub enum AnalysisError {
         name: String,
         value: String,
         expected: String,
+    },
+    #[error("`{model}` at {at}: {source}")]
+    AtPoint {
+        model: String,
+        at: String,
+        #[source]
+        source: Box<AnalysisError>,
     },
     #[error(transparent)]
     Output(#[from] OutputError),

@@ -74,7 +74,7 @@ pub fn modes(
     params: &[f64],
     settings: &ModesSettings,
 ) -> Result<ModesReport, AnalysisError> {
-    if session.is_time_dependent() {
+    if session.varies_in_time(x0, params) {
         return Err(AnalysisError::TimeDependent {
             model: session.name().to_string(),
         });
