@@ -11,6 +11,22 @@
 //! * CSV numbers use a shortest round-trip form (Rust's `{}` or `{:e}` for f64, whichever
 //!   is plain), so `parse::<f64>()` gives back the exact value; `NaN`, `inf` and `-inf`
 //!   are written as such.
+//!
+//! ```
+//! use hamel::results::{OutputDir, Table};
+//! let dir = std::env::temp_dir().join(format!("hamel-doc-out-{}", std::process::id()));
+//! let out = OutputDir::create(&dir, false)?;
+//! let table = Table::new()
+//!     .comment("free response, U = 20 m/s")
+//!     .column("t", "s", vec![0.0, 0.1])
+//!     .column("theta", "rad", vec![0.1, 0.0975]);
+//! out.write_csv("response.csv", &table)?;
+//! out.write_json("summary.json", &[("flutter_speed_m_s", 23.4)])?;
+//! let dir = out.finish()?; // the folder appears only now
+//! assert!(std::fs::read_to_string(dir.join("response.csv"))?.contains("t [s],theta [rad]"));
+//! # std::fs::remove_dir_all(&dir)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::fmt::Write as _;
 use std::fs;

@@ -21,6 +21,19 @@
 //! Data problems are [`PlotError`] values, never panics: empty data names the series;
 //! non-finite samples are skipped (lines are broken at them) and only data without any
 //! finite sample is an error.
+//!
+//! ```
+//! use hamel::plot::{plot_time_history, Axis, PlotStyle, TimePanel};
+//! let t: Vec<f64> = (0..500).map(|i| i as f64 * 0.01).collect();
+//! let theta: Vec<f64> = t.iter().map(|t| (-0.3 * t).exp() * (6.0 * t).cos()).collect();
+//! let panel = TimePanel::new("free response", &t, Axis::new("pitch angle", "rad"))
+//!     .signal("θ", &theta);
+//! let path = std::env::temp_dir().join(format!("hamel-doc-{}.png", std::process::id()));
+//! plot_time_history(&path, "Pitch", &[panel], &PlotStyle::default())?;
+//! assert!(std::fs::metadata(&path)?.len() > 1000);
+//! # std::fs::remove_file(&path)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod colour;
 mod draw;
