@@ -8,11 +8,14 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod derive_cmd;
 mod expr_cmd;
+mod models_cmd;
 mod floquet_cmd;
 mod model_args;
 mod modes_cmd;
 mod simulate_cmd;
+mod stability_cmd;
 
 /// Equations of motion, derived symbolically.
 #[derive(Parser, Debug)]
@@ -26,21 +29,36 @@ struct Cli {
 enum Commands {
     /// Work with one expression: simplify, differentiate, print as LaTeX, evaluate.
     Expr(expr_cmd::ExprArgs),
+    /// Derive the equations of motion of a model (built-in name or TOML file).
+    Derive(derive_cmd::DeriveArgs),
+    /// List the built-in models with their parameters, units, docs and sources.
+    Models(models_cmd::ModelsArgs),
     /// Integrate the equations of motion in time; CSV and plots of the states.
     Simulate(simulate_cmd::SimulateArgs),
     /// Equilibrium by Newton, then eigenvalues, frequencies, damping ratios and mode shapes.
     Modes(modes_cmd::ModesArgs),
     /// Floquet multipliers of time-periodic equations over one period.
     Floquet(floquet_cmd::FloquetArgs),
+    /// Sweep one parameter through a stability analysis (modes or floquet).
+    Sweep(stability_cmd::SweepArgs),
+    /// Find and classify every stability boundary of one parameter (modes or floquet).
+    Boundary(stability_cmd::BoundaryArgs),
+    /// Stability chart over two parameters (modes or floquet), boundaries traced.
+    Chart(stability_cmd::ChartArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Commands::Expr(args) => expr_cmd::run(args),
+        Commands::Derive(args) => derive_cmd::run(args),
+        Commands::Models(args) => models_cmd::run(args),
         Commands::Simulate(args) => simulate_cmd::run(args),
         Commands::Modes(args) => modes_cmd::run(args),
         Commands::Floquet(args) => floquet_cmd::run(args),
+        Commands::Sweep(args) => stability_cmd::run_sweep(args),
+        Commands::Boundary(args) => stability_cmd::run_boundary(args),
+        Commands::Chart(args) => stability_cmd::run_chart(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

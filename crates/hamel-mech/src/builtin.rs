@@ -27,7 +27,6 @@ pub const BUILTINS: &[Builtin] = &[
         name: "rotating-particle",
         toml: include_str!("../models/rotating-particle.toml"),
     },
-    // quasi-coordinates helper: rigid aircraft with body-axis quasi-velocities u v w p q r
     Builtin {
         name: "rigid-aircraft",
         toml: include_str!("../models/rigid-aircraft.toml"),

@@ -33,6 +33,13 @@ fn flex(n: usize) -> Model {
 }
 
 const ALL3: [Method; 3] = [Method::Lagrange, Method::Whittaker, Method::Olsen];
+/// Unprescribed models: Boltzmann–Hamel too (with no [quasi] table its speeds are the rates).
+const ALL4: [Method; 4] = [
+    Method::Lagrange,
+    Method::Whittaker,
+    Method::Olsen,
+    Method::Quasi,
+];
 
 pub fn cases() -> Vec<Case> {
     let case = |label: &str, model: Model, prescribe: &[(&str, &str)], methods: &[Method]| Case {
@@ -48,7 +55,7 @@ pub fn cases() -> Vec<Case> {
         methods: methods.to_vec(),
     };
     vec![
-        case("sprung-pendulum", builtin("sprung-pendulum"), &[], &ALL3),
+        case("sprung-pendulum", builtin("sprung-pendulum"), &[], &ALL4),
         case(
             "sprung-pendulum, theta = Omega t",
             builtin("sprung-pendulum"),
@@ -67,61 +74,34 @@ pub fn cases() -> Vec<Case> {
             &[("r", "r0 + a*cos(w*t)")],
             &ALL3,
         ),
-        case("double-pendulum", builtin("double-pendulum"), &[], &ALL3),
+        case("double-pendulum", builtin("double-pendulum"), &[], &ALL4),
         case(
             "double-pendulum, th1 = A sin(w t)",
             builtin("double-pendulum"),
             &[("th1", "A*sin(w*t)")],
             &ALL3,
         ),
-        case("spring-chain", builtin("spring-chain"), &[], &ALL3),
+        case("spring-chain", builtin("spring-chain"), &[], &ALL4),
         case(
             "spring-chain, x1 = a sin(W t)",
             builtin("spring-chain"),
             &[("x1", "a*sin(W*t)")],
             &ALL3,
         ),
-        case("rotating-particle", builtin("rotating-particle"), &[], &ALL3),
+        case("rotating-particle", builtin("rotating-particle"), &[], &ALL4),
         case(
             "flex-1 (energies only: no masses for Olsen)",
             flex(1),
             &[],
-            &[Method::Lagrange, Method::Whittaker],
+            &[Method::Lagrange, Method::Whittaker, Method::Quasi],
         ),
-        // --- quasi-coordinates (Boltzmann–Hamel) cases, added by the quasi helper ---
         case(
-            "rigid-aircraft (body axes u v w p q r)",
+            "rigid-aircraft (body-axis quasi-velocities)",
             builtin("rigid-aircraft"),
             &[],
             &[Method::Lagrange, Method::Whittaker, Method::Quasi],
         ),
-        case(
-            "flex-1 in body axes",
-            flex_quasi(1),
-            &[],
-            &[Method::Lagrange, Method::Quasi],
-        ),
-        case(
-            "sprung-pendulum, no [quasi]: u = q'",
-            builtin("sprung-pendulum"),
-            &[],
-            &[Method::Lagrange, Method::Quasi],
-        ),
-        // --- end of quasi cases ---
     ]
-}
-
-/// flex-N with the body-axis quasi-velocities of `rigid-aircraft` and modal speeds
-/// `deta_i = eta_i'` (distinct symbols: `coordinate_accelerations` zeroes the speeds before
-/// reading `q'`, so a rate that is its own speed would be clobbered there).
-fn flex_quasi(n: usize) -> Model {
-    let mut m = flex(n);
-    let rigid = builtin("rigid-aircraft");
-    m.quasi = rigid.quasi.clone();
-    for i in 1..=n {
-        m.quasi.push((format!("deta{i}"), format!("eta{i}'")));
-    }
-    m
 }
 
 /// Symbol values: a random state plus overrides.
@@ -215,6 +195,13 @@ fn run(case: &Case, method: Method, seed: u64) -> Outcome {
     let mut rng = SplitMix(seed);
     let state = random_state(&mut ctx, &sys, &mut rng);
     let mut v: HashMap<SymbolId, f64> = state.0.into_iter().collect();
+    // Parameters that are zero in the file (applied forces, say) get random values, so that
+    // every term is exercised.
+    for p in &sys.parameters {
+        if p.value == Some(0.0) {
+            v.insert(ctx.symbol_id(p.symbol).unwrap(), rng.uniform(0.5, 1.5));
+        }
+    }
     let (qdd, _) = coordinate_accelerations(&mut ctx, &eom, &mut v);
     let forces: Vec<ExprId> = eom.constraint_forces.iter().map(|c| c.force).collect();
     let constraint = eval(&ctx, &forces, &Values(v));

@@ -1,0 +1,75 @@
+//! `hamel models`: the built-in models with their coordinates, parameters (value, unit,
+//! meaning) and sources.
+
+use clap::Args;
+use hamel_mech::builtin::BUILTINS;
+use hamel_mech::Model;
+use std::error::Error;
+
+/// Arguments of `hamel models`.
+#[derive(Args, Debug)]
+pub struct ModelsArgs {
+    /// Show only this model.
+    pub name: Option<String>,
+}
+
+fn describe(m: &Model) -> String {
+    let mut out = format!("{}\n", m.name);
+    if let Some(d) = &m.description {
+        out.push_str(&format!("  {d}\n"));
+    }
+    if let Some(s) = &m.source {
+        out.push_str(&format!("  source: {s}\n"));
+    }
+    let coords: Vec<String> = m
+        .coordinates
+        .iter()
+        .map(|c| match &c.unit {
+            Some(u) => format!("{} [{u}]", c.name),
+            None => c.name.clone(),
+        })
+        .collect();
+    out.push_str(&format!("  coordinates: {}\n", coords.join(", ")));
+    out.push_str("  parameters:\n");
+    for p in &m.parameters {
+        let v = p.value.map(|v| format!("{v}")).unwrap_or_else(|| "(no value)".into());
+        let u = p.unit.as_deref().map(|u| format!(" {u}")).unwrap_or_default();
+        let doc = p.doc.as_deref().map(|d| format!("  {d}")).unwrap_or_default();
+        out.push_str(&format!("    {} = {v}{u}{doc}\n", p.name));
+    }
+    let mut methods = vec!["lagrange", "whittaker"];
+    if !m.masses.is_empty() {
+        methods.push("olsen");
+    }
+    if !m.quasi.is_empty() {
+        methods.push("quasi");
+    }
+    out.push_str(&format!("  methods: {}\n", methods.join(", ")));
+    out
+}
+
+/// Run `hamel models`.
+pub fn run(args: ModelsArgs) -> Result<(), Box<dyn Error>> {
+    let mut out = String::new();
+    let mut found = false;
+    for b in BUILTINS {
+        if args.name.as_deref().is_some_and(|n| n != b.name) {
+            continue;
+        }
+        found = true;
+        let m = Model::from_toml(b.toml, b.name)?;
+        out.push_str(&describe(&m));
+        out.push('\n');
+    }
+    if !found {
+        let names: Vec<&str> = BUILTINS.iter().map(|b| b.name).collect();
+        return Err(format!(
+            "no built-in model `{}` (built-in: {})",
+            args.name.unwrap_or_default(),
+            names.join(", ")
+        )
+        .into());
+    }
+    println!("{}", out.trim_end());
+    Ok(())
+}

@@ -1,0 +1,92 @@
+//! Derive the free-flying flexible body (benches/data/flex-N.toml, 6 + N DOF, 8 lumped
+//! masses) by Lagrange's equations and compile `M` and `f` to a tape; time each stage and
+//! print beside SymPy's `LagrangesMethod` figures on this machine kind
+//! (/work/shared/peer-bench/BASELINE.md §1, median wall time and ops after `sympy.cse`).
+//!
+//! `cargo bench -p hamel-mech --bench derive_flex` (release build). Each N is run `RUNS` times
+//! in one process (fresh `Context` each run; the median is reported).
+
+use hamel_mech::{derive, BuildOptions, Method, Model};
+use hamel_sym::compile::Tape;
+use hamel_sym::Context;
+use std::time::Instant;
+
+const RUNS: usize = 5;
+
+/// (N, SymPy median wall s, SymPy ops after cse) from BASELINE.md §1.
+const SYMPY: [(usize, f64, usize); 4] = [
+    (1, 47.7, 8894),
+    (2, 61.1, 12080),
+    (4, 115.0, 18112),
+    (8, 269.0, 29562),
+];
+
+struct Timing {
+    parse: f64,
+    derive: f64,
+    compile: f64,
+    ops: usize,
+    dag: usize,
+}
+
+fn run(src: &str, origin: &str) -> Timing {
+    let t0 = Instant::now();
+    let mut ctx = Context::new();
+    let model = Model::from_toml(src, origin).expect("model parses");
+    let sys = model
+        .build(&mut ctx, &BuildOptions::default())
+        .expect("model builds");
+    let t1 = Instant::now();
+    let eom = derive(&mut ctx, &sys, Method::Lagrange).expect("derives");
+    let t2 = Instant::now();
+    let mut inputs = eom.coordinates.clone();
+    inputs.extend(&eom.speeds);
+    inputs.extend(sys.parameters.iter().map(|p| p.symbol));
+    inputs.push(ctx.time());
+    let mut outputs: Vec<_> = eom.mass_matrix.iter().flatten().copied().collect();
+    outputs.extend(&eom.forcing);
+    let tape = Tape::compile(&ctx, &inputs, &outputs).expect("compiles");
+    let t3 = Instant::now();
+    Timing {
+        parse: (t1 - t0).as_secs_f64(),
+        derive: (t2 - t1).as_secs_f64(),
+        compile: (t3 - t2).as_secs_f64(),
+        ops: tape.op_count(),
+        dag: ctx.dag_size(&outputs),
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn main() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/data");
+    println!("derive flex-N by Lagrange (hamel, median of {RUNS}) beside SymPy LagrangesMethod (BASELINE.md §1)");
+    println!(
+        "| N | dof | parse+build ms | derive ms | compile ms | total ms | SymPy s | speed-up | DAG nodes | tape ops (after CSE) | SymPy ops after cse | ops ratio |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (n, sympy_s, sympy_ops) in SYMPY {
+        let path = format!("{dir}/flex-{n}.toml");
+        let src = std::fs::read_to_string(&path).expect("bench data present");
+        let runs: Vec<Timing> = (0..RUNS).map(|_| run(&src, &path)).collect();
+        let parse = median(runs.iter().map(|r| r.parse).collect());
+        let der = median(runs.iter().map(|r| r.derive).collect());
+        let comp = median(runs.iter().map(|r| r.compile).collect());
+        let total = median(runs.iter().map(|r| r.parse + r.derive + r.compile).collect());
+        let ops = runs[0].ops;
+        println!(
+            "| {n} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {sympy_s} | {:.0}x | {} | {ops} | {sympy_ops} | {:.1}x smaller |",
+            6 + n,
+            parse * 1e3,
+            der * 1e3,
+            comp * 1e3,
+            total * 1e3,
+            sympy_s / total,
+            runs[0].dag,
+            sympy_ops as f64 / ops as f64
+        );
+    }
+}
