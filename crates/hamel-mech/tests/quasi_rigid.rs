@@ -354,3 +354,48 @@ fn quasi_name_colliding_with_a_coordinate_or_parameter_is_an_error() {
         assert!(err.to_string().contains(name));
     }
 }
+
+/// Sign convention: with `u = A q'`, `γ^l_rs = Σ_ij (∂A_li/∂q_j − ∂A_lj/∂q_i) G_ir G_js`; for the
+/// rigid body these are the structure constants of the body-axis cross products, constants
+/// in {−1, 0, 1}: `γ^l_rs = ε_lrs` among `p q r` (so Σ γ u π gives ω × H) and
+/// `γ^{v_l}_{v_r ω_s} = −γ^{v_l}_{ω_s v_r} = ε_rsl` (ω × m V), all others zero.
+#[test]
+fn hamel_coefficients_of_the_rigid_body_are_the_cross_product_constants() {
+    let mut ctx = Context::new();
+    let sys = build(&mut ctx, RIGID);
+    let qv = quasi::quasi_velocities(&mut ctx, &sys.coordinates, &sys.quasi, &[], &[])
+        .expect("quasi-velocities");
+    let gamma = quasi::hamel_coefficients(&mut ctx, &sys.coordinates, &qv);
+    let eps = |a: usize, b: usize, c: usize| -> i64 {
+        // Levi-Civita on 0..3
+        if a == b || b == c || a == c {
+            0
+        } else if (a, b, c) == (0, 1, 2) || (a, b, c) == (1, 2, 0) || (a, b, c) == (2, 0, 1) {
+            1
+        } else {
+            -1
+        }
+    };
+    for l in 0..6 {
+        for r in 0..6 {
+            for s in 0..6 {
+                let expect = match (l / 3, r / 3, s / 3) {
+                    (1, 1, 1) => eps(l - 3, r - 3, s - 3),
+                    (0, 0, 1) => eps(r, s - 3, l),
+                    (0, 1, 0) => -eps(s, r - 3, l),
+                    _ => 0,
+                };
+                let want = ctx.int(expect);
+                assert_eq!(
+                    gamma[l][r][s],
+                    want,
+                    "γ^{}_{}{} = {}",
+                    qv.names[l],
+                    qv.names[r],
+                    qv.names[s],
+                    to_text(&ctx, gamma[l][r][s])
+                );
+            }
+        }
+    }
+}
