@@ -399,3 +399,22 @@ fn hamel_coefficients_of_the_rigid_body_are_the_cross_product_constants() {
         }
     }
 }
+
+#[test]
+fn quasi_table_of_the_wrong_size_is_an_error() {
+    let mut ctx = Context::new();
+    let src = RIGID.replace("r = \"psi'*cos(theta)*cos(phi) - theta'*sin(phi)\"\n", "");
+    assert_ne!(src, RIGID);
+    let sys = build(&mut ctx, &src);
+    let err = quasi::derive(&mut ctx, &sys).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            QuasiError::WrongCount {
+                count: 5,
+                ncoords: 6
+            }
+        ),
+        "{err}"
+    );
+}
