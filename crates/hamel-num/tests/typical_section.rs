@@ -1,7 +1,8 @@
 //! Flutter and divergence of the 2-DOF quasi-steady typical section of the peer benchmark
 //! (/work/shared/peer-bench/flutter.py; figures from BASELINE.md §4: numpy sweep of
 //! 10 000 airspeeds U = i·4/10000, "first unstable 0.9380, interpolated 0.9376, ω = 0.9411";
-//! steady aerodynamics "1.8428 (interp. 1.8424), ω = 0.5567"; divergence "2.8284").
+//! steady aerodynamics "1.8428 (interp. 1.8424), ω = 0.5567"; quasi-steady without apparent
+//! mass "1.7096 (interp. 1.7093), ω = 0.7645"; divergence "2.8284").
 //!
 //! Divergence in closed form: at λ = 0, det A = det(M⁻¹K(U)) = 0 with
 //! K(U) = K0 + U² K2 = [[k_h, U² c_lα ρ b], [0, k_θ − U² c_lα ρ b² (½ + a)]], so
@@ -166,4 +167,31 @@ fn sweep_reproduces_the_peer_first_unstable_speed() {
     let mean = sweeps as f64 / 104.0;
     eprintln!("mean QR sweeps per 4x4 matrix: {mean}");
     assert!(mean < 12.0, "{mean}");
+}
+
+#[test]
+fn quasi_steady_without_apparent_mass() {
+    let ts = TypicalSection::new(Aero::QuasiSteadyNoApparentMass);
+    let ind = LinearStability::new(&ts, &[0.0; 4], &[0.0], "U").unwrap();
+    let r = find_boundaries(&ind, 0.05, 4.0, &BoundaryOptions::default()).unwrap();
+    let f = &r.boundaries[0];
+    assert_eq!(f.kind, BoundaryKind::Flutter, "{r:#?}");
+    assert_eq!(f.direction, Direction::Destabilising);
+    // figures' precision: first unstable 1.7096 on a 4e-4 grid, interpolated 1.7093
+    assert!(
+        f.value > 1.7096 - 4e-4 && f.value <= 1.7096,
+        "U_F = {}",
+        f.value
+    );
+    assert!((f.value - 1.7093).abs() < 1e-4, "U_F = {}", f.value);
+    assert!((f.frequency_rad_s.unwrap() - 0.7645).abs() < 1e-3);
+    // the divergence speed does not depend on the aerodynamic damping or mass
+    let d: Vec<_> = r
+        .boundaries
+        .iter()
+        .filter(|b| b.kind == BoundaryKind::Divergence)
+        .collect();
+    assert_eq!(d.len(), 1, "{r:#?}");
+    let ud = TypicalSection::divergence_speed();
+    assert!((d[0].value - ud).abs() <= 1e-8 * ud);
 }

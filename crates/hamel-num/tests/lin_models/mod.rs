@@ -112,6 +112,9 @@ pub struct TypicalSection {
 pub enum Aero {
     /// Theodorsen with C(k) = 1, apparent-mass terms kept (the benchmark model).
     QuasiSteady,
+    /// Quasi-steady without the apparent-mass (acceleration) terms:
+    /// L = c_lα ρ U b w, M_ea = −π ρ b³ U θ' + b (½ + a) L.
+    QuasiSteadyNoApparentMass,
     /// L = c_lα ρ U² b θ only: no aerodynamic damping.
     Steady,
 }
@@ -150,6 +153,16 @@ impl TypicalSection {
                     [
                         -CLA * rho * b * b * (0.5 + a),
                         pr * b.powi(3) * (0.5 - a) - CLA * rho * b.powi(3) * (0.5 + a) * (0.5 - a),
+                    ],
+                ],
+            ),
+            Aero::QuasiSteadyNoApparentMass => (
+                ms,
+                [
+                    [CLA * rho * b, CLA * rho * b * b * (0.5 - a)],
+                    [
+                        -CLA * rho * b * b * (0.5 + a),
+                        pr * b.powi(3) - CLA * rho * b.powi(3) * (0.5 + a) * (0.5 - a),
                     ],
                 ],
             ),
