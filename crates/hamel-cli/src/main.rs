@@ -10,9 +10,9 @@ use std::process::ExitCode;
 
 mod derive_cmd;
 mod expr_cmd;
-mod models_cmd;
 mod floquet_cmd;
 mod model_args;
+mod models_cmd;
 mod modes_cmd;
 mod simulate_cmd;
 mod stability_cmd;
