@@ -358,7 +358,12 @@ impl HessenbergQr {
             im,
             self.max_iterations,
             &mut self.last_sweeps,
-        )
+        )?;
+        // a breakdown (0/0 in a reflector) would show as NaN: report it, never return it
+        if re[..n].iter().chain(&im[..n]).any(|v| !v.is_finite()) {
+            return Err(LinalgError::EigenNoConvergence { n });
+        }
+        Ok(())
     }
 }
 

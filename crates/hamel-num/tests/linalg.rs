@@ -143,3 +143,26 @@ fn generalized_eigenvalues_of_a_mass_stiffness_pair() {
         assert!((g.re - w).abs() < 1e-12 * w && g.im.abs() < 1e-12, "{l:?}");
     }
 }
+
+fn sparse_integer_matrix(max_n: usize) -> impl Strategy<Value = (usize, Vec<f64>)> {
+    // entries −2..=2, zero with probability ≈ 0.7
+    let entry = (0u8..10, -2i32..=2).prop_map(|(z, v)| if z < 6 { 0.0 } else { v as f64 });
+    (1..=max_n).prop_flat_map(move |n| (Just(n), prop::collection::vec(entry.clone(), n * n)))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+
+    /// Degenerate structure (mostly zeros, small integers: Jordan blocks, zero blocks, exact
+    /// multiple roots) must not break the QR iteration: finite output and Σλ = tr A.
+    #[test]
+    fn hqr_on_sparse_integer_matrices((n, a) in sparse_integer_matrix(7)) {
+        let mut qr = HessenbergQr::new(n);
+        let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
+        qr.eigenvalues(&a, &mut re, &mut im).unwrap();
+        prop_assert!(re.iter().chain(&im).all(|v| v.is_finite()), "{re:?} {im:?}");
+        let tr: f64 = (0..n).map(|i| a[i * n + i]).sum();
+        let sum: f64 = re.iter().sum();
+        prop_assert!((tr - sum).abs() <= 1e-9 * (1.0 + norm1(&a)), "trace {tr} vs {sum}");
+    }
+}
