@@ -84,13 +84,27 @@ impl Normalizer {
     fn node(&mut self, ctx: &mut Context, e: ExprId, cs: &[ExprId]) -> ExprId {
         match ctx.node(e).clone() {
             Node::Num(_) | Node::Sym(_) | Node::Undefined => e,
-            Node::Add(_) => ctx.add_many(cs.iter().copied()),
-            Node::Mul(_) => {
-                let m = ctx.mul_many(cs.iter().copied());
+            Node::Add(ts) => {
+                if *ts == *cs {
+                    e
+                } else {
+                    ctx.add_many(cs.iter().copied())
+                }
+            }
+            Node::Mul(fs) => {
+                let m = if *fs == *cs {
+                    e
+                } else {
+                    ctx.mul_many(cs.iter().copied())
+                };
                 self.expand_factors(ctx, m)
             }
-            Node::Pow(..) => {
-                let p = ctx.pow(cs[0], cs[1]);
+            Node::Pow(b, x) => {
+                let p = if [b, x] == cs[..2] {
+                    e
+                } else {
+                    ctx.pow(cs[0], cs[1])
+                };
                 self.expand_factors(ctx, p)
             }
             Node::Func(Func::Tan, _) if self.tan => self.tan_to_sin_cos(ctx, cs[0]),
@@ -114,6 +128,24 @@ impl Normalizer {
     fn expand_factors(&mut self, ctx: &mut Context, x: ExprId) -> ExprId {
         if let Node::Add(_) = ctx.node(x) {
             return x;
+        }
+        let expandable = |ctx: &Context, f: ExprId| match ctx.node(f) {
+            Node::Add(_) => true,
+            Node::Pow(b, p) => {
+                matches!(ctx.node(*b), Node::Add(_))
+                    && ctx
+                        .as_number(*p)
+                        .and_then(|n| n.as_integer())
+                        .is_some_and(|k| (1..=MAX_EXPAND_POWER).contains(&k))
+            }
+            _ => false,
+        };
+        let plain = match ctx.node(x) {
+            Node::Mul(fs) => !fs.iter().any(|&f| expandable(ctx, f)),
+            _ => !expandable(ctx, x),
+        };
+        if plain {
+            return self.reduce(ctx, x);
         }
         let (coeff, rest) = ctx.split_coeff(x);
         let mut monos = Vec::new();

@@ -7,8 +7,8 @@
 //! sym!(coords "x"; "dt(x^2)" => "2*x*x'");           // declare coordinates first
 //! ```
 //!
-//! Both sides are read in one fresh [`Context`]. A side may be wrapped in one of these
-//! operations (outermost; arguments may nest further operations):
+//! Both sides are read in one fresh [`Context`]. Operation calls may appear anywhere in a
+//! side (`dt(d(L, x')) - d(L, x)`) and nest:
 //!
 //! | call | meaning |
 //! |---|---|
@@ -70,19 +70,70 @@ pub fn check(coords: &str, lhs: &str, rhs: &str, identical: bool) {
     }
 }
 
-/// Read one side: an operation call or a plain expression.
+/// The operation names `eval_side` recognises.
+const OPS: [&str; 11] = [
+    "d", "dt", "expand", "simplify", "trigsimp", "together", "normal", "coeff", "collect", "subs",
+    "taylor",
+];
+
+/// Read one side: an expression in the parser's syntax in which operation calls (see the
+/// module docs) may appear anywhere (`dt(d(L, x')) - d(L, x)`); each call is evaluated, stood
+/// in for by a placeholder symbol while the rest is parsed, and substituted back.
 pub fn eval_side(ctx: &mut Context, src: &str) -> Result<ExprId, String> {
+    static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let s = src.trim();
-    if let Some((name, args)) = split_call(s) {
-        let ops = [
-            "d", "dt", "expand", "simplify", "trigsimp", "together", "normal", "coeff", "collect",
-            "subs", "taylor",
-        ];
-        if ops.contains(&name) {
-            return apply(ctx, name, &args);
+    let b = s.as_bytes();
+    let ident = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    let mut out = String::with_capacity(s.len());
+    let mut map = Vec::new();
+    let mut i = 0;
+    let mut copied = 0;
+    while i < b.len() {
+        let starts = (b[i].is_ascii_alphabetic() || b[i] == b'_')
+            && (i == 0 || !(ident(b[i - 1]) || b[i - 1] == b'\''));
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let mut j = i;
+        while j < b.len() && ident(b[j]) {
+            j += 1;
+        }
+        if j < b.len() && b[j] == b'(' && OPS.contains(&&s[i..j]) {
+            let mut depth = 0i32;
+            let mut k = j;
+            while k < b.len() {
+                match b[k] {
+                    b'(' => depth += 1,
+                    b')' => {
+                        depth -= 1;
+                        if depth == 0 {
+                            break;
+                        }
+                    }
+                    _ => {}
+                }
+                k += 1;
+            }
+            if k == b.len() {
+                return Err(format!("unbalanced parentheses after `{}`", &s[i..j]));
+            }
+            let (name, args) = split_call(&s[i..=k]).ok_or("malformed call")?;
+            let v = apply(ctx, name, &args)?;
+            let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let ph_name = format!("__sym_op{n}");
+            out.push_str(&s[copied..i]);
+            out.push_str(&ph_name);
+            map.push((ctx.symbol(&ph_name), v));
+            i = k + 1;
+            copied = i;
+        } else {
+            i = j;
         }
     }
-    crate::parse::parse(ctx, s).map_err(|e| format!("{e} in `{s}`"))
+    out.push_str(&s[copied..]);
+    let e = crate::parse::parse(ctx, &out).map_err(|e| format!("{e} in `{out}`"))?;
+    Ok(ctx.subs(e, &map))
 }
 
 fn apply(ctx: &mut Context, name: &str, args: &[&str]) -> Result<ExprId, String> {

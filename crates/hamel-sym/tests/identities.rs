@@ -294,3 +294,58 @@ fn linear_coefficients_and_common_factors() {
     assert_eq!(f, parse(&mut c, "g*l*(m0 + l*m1)").unwrap());
     sym!("simplify(g*l*m0*sin(theta) + g*l*m1*sin(theta))" =>> "g*l*(m0 + m1)*sin(theta)");
 }
+
+/// Spring pendulum by Lagrange's equations, `L = T - V` with
+/// `T = 1/2 m (r'^2 + r^2 theta'^2)`, `V = -m g r cos(theta) + 1/2 k (r - L0)^2`; the textbook
+/// equations (e.g. Goldstein-style derivation): `m r'' - m r theta'^2 - m g cos(theta) +
+/// k (r - L0) = 0` and `m r^2 theta'' + 2 m r r' theta' + m g r sin(theta) = 0`.
+#[test]
+fn spring_pendulum_by_lagrange() {
+    const L: &str = "1/2*m*(r'^2 + r^2*theta'^2) + m*g*r*cos(theta) - 1/2*k*(r - L0)^2";
+    use hamel_sym::testing::check;
+    let radial = format!("simplify(dt(d({L}, r')) - d({L}, r))");
+    check(
+        "r, theta",
+        &radial,
+        "m*r'' - m*r*theta'^2 - m*g*cos(theta) + k*r - k*L0",
+        true,
+    );
+    let angular = format!("simplify(dt(d({L}, theta')) - d({L}, theta))");
+    check(
+        "r, theta",
+        &angular,
+        "m*r^2*theta'' + 2*m*r*r'*theta' + m*g*r*sin(theta)",
+        true,
+    );
+    // rotating-frame oscillator: the centrifugal term joins the stiffness
+    let rot = "1/2*m*(x'^2 + Omega^2*x^2) - 1/2*k*x^2";
+    let eq = format!("simplify(dt(d({rot}, x')) - d({rot}, x))");
+    check("x", &eq, "m*x'' + (k - m*Omega^2)*x", true);
+    let eq = format!("coeff(dt(d({rot}, x')) - d({rot}, x), x, 1)");
+    check("x", &eq, "k - m*Omega^2", true);
+}
+
+#[test]
+fn deep_expressions_do_not_overflow_the_stack() {
+    use hamel_sym::Context;
+    let mut c = Context::new();
+    let x = c.symbol("x");
+    let y = c.symbol("y");
+    let mut e = x;
+    for i in 0..10_000 {
+        let s = if i % 2 == 0 { c.sin(e) } else { c.cos(e) };
+        let p = c.add(s, y);
+        e = c.mul(p, x);
+    }
+    let d = c.diff(e, x);
+    let s = c.subs(d, &[(y, Context::ONE)]);
+    let v = c.eval(s, &|_| Some(0.1)).unwrap();
+    assert!(v.is_finite());
+    let ex = c.expand(e);
+    let tn = c.trig_normal(e);
+    assert!(c.dag_size(&[ex]) > 10_000 && c.dag_size(&[tn]) > 10_000);
+    let z = c.sub(e, e);
+    assert!(c.equivalent(z, Context::ZERO));
+    let t = c.dt(e);
+    assert_eq!(t, Context::ZERO); // x and y are parameters
+}
