@@ -8,7 +8,7 @@
 //! ratios. Run: `cargo bench -p hamel-sym --bench kinetic_energy` (add `-- --quick` for fewer
 //! repetitions).
 
-#[path = "flex_model.rs"]
+#[path = "support/flex_model.rs"]
 mod flex_model;
 
 #[allow(

@@ -15,7 +15,12 @@ fn literal(x: f64) -> String {
         return "f64::NAN".into();
     }
     if x.is_infinite() {
-        return if x > 0.0 { "f64::INFINITY" } else { "f64::NEG_INFINITY" }.into();
+        return if x > 0.0 {
+            "f64::INFINITY"
+        } else {
+            "f64::NEG_INFINITY"
+        }
+        .into();
     }
     let s = format!("{x:?}");
     if x < 0.0 {

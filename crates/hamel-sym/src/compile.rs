@@ -701,7 +701,7 @@ fn merge_arithmetic(p: &Program) -> Program {
 
 /// How far (in instructions of the program order) the scheduler may reach ahead to extend a
 /// run of one operation: larger windows give longer runs but longer lifetimes.
-const SCHEDULE_WINDOW: usize = 96;
+const SCHEDULE_WINDOW: usize = 256;
 
 /// Reorder the operations of `p` (already in a register-friendly order) into long runs of
 /// the same operation: greedy list scheduling that continues the current operation while a
@@ -948,7 +948,7 @@ impl Tape {
                 None => h.push((name, n)),
             }
         }
-        h.sort_by(|a, b| b.1.cmp(&a.1));
+        h.sort_by_key(|e| std::cmp::Reverse(e.1));
         h
     }
 

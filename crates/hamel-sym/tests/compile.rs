@@ -137,10 +137,10 @@ fn liveness_keeps_the_work_buffer_small() {
     let t = Tape::compile(&c, &[x], &[f]).unwrap();
     assert!(t.len() > 700, "{} instructions", t.len());
     // 1 input + 200 constants + registers: without slot reuse one per instruction (> 700);
-    // with it, bounded by the scheduler's look-ahead (about 100 instructions)
+    // with it, bounded by the scheduler's look-ahead window
     let registers = t.work_len() - 201;
     assert!(
-        registers <= 100,
+        registers * 4 < t.len(),
         "{registers} registers for {} instructions",
         t.len()
     );
@@ -306,7 +306,7 @@ fn generated_rust_compiles_and_agrees_with_the_tape() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[path = "../benches/flex_model.rs"]
+#[path = "../benches/support/flex_model.rs"]
 mod flex_model;
 
 /// The benchmark's checked-in generated code is what `rust_source` gives today.

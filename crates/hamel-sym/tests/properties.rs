@@ -3,7 +3,10 @@
 //! - a compiled tape (several outputs at once) equals tree evaluation, both an independent
 //!   reference evaluator in this file and `Context::eval`;
 //! - symbolic derivatives (`Context::diff`, compiled as a Jacobian tape) equal forward-mode
-//!   automatic differentiation with `num_dual::Dual64` of the same tree.
+//!   automatic differentiation with `num_dual::Dual64` of the same tree;
+//! - printing (`to_text`) and parsing back gives the same expression.
+//!
+//! Random expressions come from the shared strategy in `tests/common/mod.rs`.
 //!
 //! Points where a value is non-finite, huge, or ill-conditioned (a relative input change of
 //! 1e-9 moves the value by more than 1e-5 relative: near a pole of `tan` or `1/x`, a branch of
@@ -11,102 +14,19 @@
 //! of its random points most of the time, which the counters at the end check.
 
 use hamel_sym::compile::Tape;
-use hamel_sym::{Context, ExprId, Func, Node, Number};
+use hamel_sym::{parse, to_text, Context, ExprId, Func, Node, Number};
 use num_dual::{Dual64, DualNum};
 use proptest::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// A random expression before canonicalisation.
-#[derive(Clone, Debug)]
-enum Ast {
-    Var(usize),
-    Int(i64),
-    Rat(i64, i64),
-    Flt(f64),
-    Add(Vec<Ast>),
-    Mul(Vec<Ast>),
-    Sub(Box<Ast>, Box<Ast>),
-    Div(Box<Ast>, Box<Ast>),
-    Powi(Box<Ast>, i64),
-    /// `a ^ (p/2)`.
-    PowHalf(Box<Ast>, i64),
-    /// `a ^ b` with a symbolic exponent.
-    PowSym(Box<Ast>, Box<Ast>),
-    Fun(Func, Box<Ast>),
-}
+mod common;
 
-const VARS: [&str; 3] = ["x", "y", "z"];
+use common::{ast, context, SYMBOLS};
 
-fn ast() -> impl Strategy<Value = Ast> {
-    let leaf = prop_oneof![
-        4 => (0..VARS.len()).prop_map(Ast::Var),
-        1 => (-5i64..6).prop_map(Ast::Int),
-        1 => (-7i64..8, 1i64..5).prop_map(|(n, d)| Ast::Rat(n, d)),
-        1 => (-3.0f64..3.0).prop_map(Ast::Flt),
-    ];
-    leaf.prop_recursive(4, 40, 4, |inner| {
-        let func = prop_oneof![
-            Just(Func::Sin),
-            Just(Func::Cos),
-            Just(Func::Tan),
-            Just(Func::Exp),
-            Just(Func::Ln),
-            Just(Func::Abs),
-            Just(Func::Sign),
-        ];
-        prop_oneof![
-            3 => prop::collection::vec(inner.clone(), 2..5).prop_map(Ast::Add),
-            3 => prop::collection::vec(inner.clone(), 2..4).prop_map(Ast::Mul),
-            2 => (inner.clone(), inner.clone()).prop_map(|(a, b)| Ast::Sub(Box::new(a), Box::new(b))),
-            2 => (inner.clone(), inner.clone()).prop_map(|(a, b)| Ast::Div(Box::new(a), Box::new(b))),
-            2 => (inner.clone(), -4i64..6).prop_map(|(a, n)| Ast::Powi(Box::new(a), n)),
-            1 => (inner.clone(), -3i64..4).prop_map(|(a, p)| Ast::PowHalf(Box::new(a), p)),
-            1 => (inner.clone(), inner.clone()).prop_map(|(a, b)| Ast::PowSym(Box::new(a), Box::new(b))),
-            2 => (func, inner).prop_map(|(f, a)| Ast::Fun(f, Box::new(a))),
-        ]
-    })
-}
+const NV: usize = SYMBOLS.len();
 
-fn build(c: &mut Context, a: &Ast) -> ExprId {
-    match a {
-        Ast::Var(i) => c.symbol(VARS[*i]),
-        Ast::Int(n) => c.int(*n),
-        Ast::Rat(n, d) => c.rational(*n, *d),
-        Ast::Flt(x) => c.float(*x),
-        Ast::Add(v) => {
-            let ts: Vec<ExprId> = v.iter().map(|t| build(c, t)).collect();
-            c.add_many(ts)
-        }
-        Ast::Mul(v) => {
-            let fs: Vec<ExprId> = v.iter().map(|t| build(c, t)).collect();
-            c.mul_many(fs)
-        }
-        Ast::Sub(a, b) => {
-            let (a, b) = (build(c, a), build(c, b));
-            c.sub(a, b)
-        }
-        Ast::Div(a, b) => {
-            let (a, b) = (build(c, a), build(c, b));
-            c.div(a, b)
-        }
-        Ast::Powi(a, n) => {
-            let a = build(c, a);
-            c.powi(a, *n)
-        }
-        Ast::PowHalf(a, p) => {
-            let a = build(c, a);
-            let e = c.rational(*p, 2);
-            c.pow(a, e)
-        }
-        Ast::PowSym(a, b) => {
-            let (a, b) = (build(c, a), build(c, b));
-            c.pow(a, b)
-        }
-        Ast::Fun(f, a) => {
-            let a = build(c, a);
-            c.func(*f, a)
-        }
-    }
+fn var_index(name: &str) -> usize {
+    SYMBOLS.iter().position(|v| *v == name).unwrap()
 }
 
 fn sign(x: f64) -> f64 {
@@ -116,11 +36,11 @@ fn sign(x: f64) -> f64 {
 /// Reference evaluation of the canonical tree, written independently of the compiler:
 /// value and a magnitude (the same evaluation with sums of absolute values) that bounds the
 /// rounding error of reordered sums.
-fn ref_eval(c: &Context, e: ExprId, x: &[f64; 3]) -> (f64, f64) {
+fn ref_eval(c: &Context, e: ExprId, x: &[f64; NV]) -> (f64, f64) {
     match c.node(e) {
         Node::Num(n) => (n.to_f64(), n.to_f64().abs()),
         Node::Sym(s) => {
-            let i = VARS.iter().position(|v| *v == c.symbol_name(*s)).unwrap();
+            let i = var_index(c.symbol_name(*s));
             (x[i], x[i].abs())
         }
         Node::Add(ts) => ts.iter().fold((0.0, 0.0), |(v, m), &t| {
@@ -155,11 +75,11 @@ fn ref_eval(c: &Context, e: ExprId, x: &[f64; 3]) -> (f64, f64) {
 }
 
 /// Forward-mode derivative of the canonical tree with respect to variable `k`.
-fn dual_eval(c: &Context, e: ExprId, x: &[f64; 3], k: usize) -> Dual64 {
+fn dual_eval(c: &Context, e: ExprId, x: &[f64; NV], k: usize) -> Dual64 {
     match c.node(e) {
         Node::Num(n) => Dual64::from(n.to_f64()),
         Node::Sym(s) => {
-            let i = VARS.iter().position(|v| *v == c.symbol_name(*s)).unwrap();
+            let i = var_index(c.symbol_name(*s));
             Dual64::new(x[i], if i == k { 1.0 } else { 0.0 })
         }
         Node::Add(ts) => ts
@@ -193,17 +113,17 @@ fn dual_eval(c: &Context, e: ExprId, x: &[f64; 3], k: usize) -> Dual64 {
 }
 
 /// Whether `f` is finite, moderate and well conditioned at `x`.
-fn well_conditioned(f: &dyn Fn(&[f64; 3]) -> f64, x: &[f64; 3]) -> bool {
+fn well_conditioned(f: &dyn Fn(&[f64; NV]) -> f64, x: &[f64; NV]) -> bool {
     let v = f(x);
     if !v.is_finite() || v.abs() > 1e8 {
         return false;
     }
-    for (k, d) in [(1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
-        let y = [
-            x[0] * (1.0 + 1e-9 * k),
-            x[1] * (1.0 + 1e-9 * d),
-            x[2] * (1.0 - 1e-9 * k),
-        ];
+    for pattern in [0b010110u32, 0b101001, 0b111111] {
+        let mut y = *x;
+        for (i, v) in y.iter_mut().enumerate() {
+            let s = if pattern >> i & 1 == 1 { 1.0 } else { -1.0 };
+            *v *= 1.0 + 1e-9 * s;
+        }
         let w = f(&y);
         if !w.is_finite() || (w - v).abs() > 1e-5 * v.abs().max(1.0) {
             return false;
@@ -212,8 +132,15 @@ fn well_conditioned(f: &dyn Fn(&[f64; 3]) -> f64, x: &[f64; 3]) -> bool {
     true
 }
 
-fn point() -> impl Strategy<Value = [f64; 3]> {
-    [-2.5f64..2.5, -2.5f64..2.5, -2.5f64..2.5]
+fn point() -> impl Strategy<Value = [f64; NV]> {
+    [
+        -2.5f64..2.5,
+        -2.5f64..2.5,
+        -2.5f64..2.5,
+        -2.5f64..2.5,
+        -2.5f64..2.5,
+        -2.5f64..2.5,
+    ]
 }
 
 static TAPE_CASES: AtomicUsize = AtomicUsize::new(0);
@@ -229,9 +156,9 @@ proptest! {
         asts in prop::collection::vec(ast(), 1..5),
         pts in prop::collection::vec(point(), 4),
     ) {
-        let mut c = Context::new();
-        let inputs: Vec<ExprId> = VARS.iter().map(|v| c.symbol(v)).collect();
-        let outs: Vec<ExprId> = asts.iter().map(|a| build(&mut c, a)).collect();
+        let mut c = context();
+        let inputs: Vec<ExprId> = SYMBOLS.iter().map(|v| c.symbol(v)).collect();
+        let outs: Vec<ExprId> = asts.iter().map(|a| a.build(&mut c)).collect();
         let outs: Vec<ExprId> = outs.into_iter().filter(|&o| !c.contains_undefined(o)).collect();
         let tape = Tape::compile(&c, &inputs, &outs).unwrap();
         let mut work = tape.work_buffer();
@@ -248,7 +175,7 @@ proptest! {
                 prop_assert!((got[j] - want).abs() <= tol,
                     "output {j} at {p:?}: tape {} vs reference {want} (mag {mag})", got[j]);
                 let names = |s: hamel_sym::SymbolId| {
-                    VARS.iter().position(|v| *v == c.symbol_name(s)).map(|i| p[i])
+                    SYMBOLS.iter().position(|v| *v == c.symbol_name(s)).map(|i| p[i])
                 };
                 let ev = c.eval(o, &names).unwrap();
                 prop_assert!((ev - want).abs() <= tol, "Context::eval {ev} vs reference {want}");
@@ -262,9 +189,9 @@ proptest! {
         a in ast(),
         pts in prop::collection::vec(point(), 3),
     ) {
-        let mut c = Context::new();
-        let inputs: Vec<ExprId> = VARS.iter().map(|v| c.symbol(v)).collect();
-        let e = build(&mut c, &a);
+        let mut c = context();
+        let inputs: Vec<ExprId> = SYMBOLS.iter().map(|v| c.symbol(v)).collect();
+        let e = a.build(&mut c);
         prop_assume!(!c.contains_undefined(e));
         // the Jacobian row is just another output list
         let grad: Vec<ExprId> = inputs.iter().map(|&v| c.diff(e, v)).collect();
@@ -282,7 +209,7 @@ proptest! {
                 let Some(g) = g else { continue };
                 let gv = got[j];
                 j += 1;
-                let dk = |x: &[f64; 3]| dual_eval(&c, e, x, k).eps;
+                let dk = |x: &[f64; NV]| dual_eval(&c, e, x, k).eps;
                 if !well_conditioned(&|x| ref_eval(&c, e, x).0, p) || !well_conditioned(&dk, p) {
                     continue;
                 }
@@ -290,10 +217,30 @@ proptest! {
                 let (_, mag) = ref_eval(&c, *g, p);
                 let tol = 1e-8 * want.abs().max(mag).max(1.0);
                 prop_assert!((gv - want).abs() <= tol,
-                    "d/d{} at {p:?}: symbolic {gv} vs dual {want}", VARS[k]);
+                    "d/d{} at {p:?}: symbolic {gv} vs dual {want}", SYMBOLS[k]);
                 DIFF_COMPARED.fetch_add(1, Ordering::Relaxed);
             }
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// Printing and parsing back gives the same interned expression, and the compiled tape
+    /// of the printed-and-parsed form is the same program.
+    #[test]
+    fn printing_round_trips(a in ast()) {
+        let mut c = context();
+        let e = a.build(&mut c);
+        prop_assume!(!c.contains_undefined(e));
+        let text = to_text(&c, e);
+        let back = parse(&mut c, &text).map_err(|err| TestCaseError::fail(format!("{text}: {err}")))?;
+        prop_assert_eq!(back, e, "{} read back as {}", text, to_text(&c, back));
+        let inputs: Vec<ExprId> = SYMBOLS.iter().map(|v| c.symbol(v)).collect();
+        let src1 = hamel_sym::codegen::rust_source(&c, "f", &inputs, &[e]).unwrap();
+        let src2 = hamel_sym::codegen::rust_source(&c, "f", &inputs, &[back]).unwrap();
+        prop_assert_eq!(src1, src2);
     }
 }
 
