@@ -277,6 +277,8 @@ where
         .par_chunks_mut(n.max(1))
         .zip(max_growth_rate.par_iter_mut())
         .enumerate()
+        // points are ~1 µs each: keep rayon jobs (and workspaces) to ≥ 64 points
+        .with_min_len(64)
         .map_init(&init, |ws, (i, (chunk, g))| {
             let r = f(ws, range.value(i), &mut chunk[..n]).map(|m| *g = m);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
