@@ -646,10 +646,7 @@ impl<'a> Parser<'a, '_> {
         let Some(close) = rest.find(')') else {
             return Ok(None);
         };
-        let inner: String = rest[..close]
-            .chars()
-            .filter(|c| !c.is_whitespace())
-            .collect();
+        let inner = rest[..close].trim();
         let literal_like = !inner.is_empty()
             && inner
                 .chars()

@@ -201,6 +201,8 @@ fn error_messages_name_the_column_and_expectation() {
     assert_eq!(e.to_string(), "column 1: `sin` takes one argument, found 2");
     let e = err("sin()");
     assert_eq!(e.column, 5);
+    let e = err("float(1 2)");
+    assert!(e.message.contains("expected ')'"), "{e}");
     let e = err("float(x)");
     assert!(e.message.contains("constant"), "{e}");
     let e = err("1e400");
@@ -527,20 +529,70 @@ fn a_big_sum_prints_and_reads_back() {
     assert_eq!(parse(&mut c, &t), Ok(e));
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
-
-    #[test]
-    fn text_round_trips(a in common::ast()) {
+/// Random expressions built through the constructors print to text that parses back to the
+/// same id; LaTeX prints too.
+#[test]
+fn text_round_trips() {
+    use std::cell::Cell;
+    let config = ProptestConfig {
+        cases: 3000,
+        ..ProptestConfig::default()
+    };
+    let mut runner = proptest::test_runner::TestRunner::new(config);
+    let (total, skipped) = (Cell::new(0usize), Cell::new(0usize));
+    let result = runner.run(&common::ast(), |a| {
         let mut c = common::context();
         let e = a.build(&mut c);
-        prop_assume!(e != Context::UNDEFINED);
+        if e == Context::UNDEFINED {
+            return Ok(());
+        }
+        total.set(total.get() + 1);
+        // the printer can only promise to reproduce what the constructors reproduce: skip the
+        // rare forms that rebuilding through the constructors does not give back (an engine
+        // matter, e.g. `float(0.0)*(x + y)` distributes to `0.0*x + 0.0*y`, which `add_many`
+        // collapses to 0)
+        if !is_fixpoint(&mut c, e) {
+            skipped.set(skipped.get() + 1);
+            return Ok(());
+        }
         let t = to_text(&c, e);
         let back = parse(&mut c, &t);
-        prop_assert_eq!(back.clone(), Ok(e), "{:?} printed as {:?} read back as {:?}", a, t, back.map(|b| to_text(&c, b)));
-        // LaTeX prints too (no panic, non-empty)
+        prop_assert_eq!(
+            back.clone(),
+            Ok(e),
+            "{:?} printed as {:?} read back as {:?}",
+            a,
+            t,
+            back.map(|b| to_text(&c, b))
+        );
         prop_assert!(!to_latex(&c, e).is_empty());
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
     }
+    eprintln!(
+        "round trip: {} defined cases, {} skipped",
+        total.get(),
+        skipped.get()
+    );
+    assert!(total.get() > 2000, "{} defined cases", total.get());
+    assert!(
+        skipped.get() * 50 < total.get(),
+        "{} of {} cases are not constructor fixpoints",
+        skipped.get(),
+        total.get()
+    );
+}
+
+/// Whether rebuilding `e` bottom-up through the canonical constructors gives `e` back.
+fn is_fixpoint(c: &mut Context, e: ExprId) -> bool {
+    let r = c.map_bottom_up(&[e], |ctx, node, kids| ctx.rebuild(node, kids));
+    r[0] == e
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
 
     #[test]
     fn printing_is_independent_of_creation_order(a in common::ast()) {
@@ -563,4 +615,36 @@ proptest! {
             prop_assert_eq!(parse(&mut c, &t), Ok(e), "{:?} -> {:?}", s, t);
         }
     }
+}
+
+/// Replays the fuzz corpus (fuzz/corpus/parse, grown by `cargo +nightly fuzz run parse`) on
+/// stable: every input parses or fails cleanly, and accepted ones read back from their text.
+#[test]
+fn fuzz_corpus_replays() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/parse");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        panic!("no fuzz corpus at {}", dir.display());
+    };
+    let mut n = 0;
+    for entry in entries {
+        let path = entry.unwrap().path();
+        let bytes = std::fs::read(&path).unwrap();
+        let Ok(src) = std::str::from_utf8(&bytes) else {
+            continue;
+        };
+        n += 1;
+        let mut c = Context::new();
+        if let Ok(e) = parse(&mut c, src) {
+            let t = to_text(&c, e);
+            let _ = to_latex(&c, e);
+            match parse(&mut c, &t) {
+                Ok(back) => assert_eq!(back, e, "{}: {src:?} -> {t:?}", path.display()),
+                Err(err) => assert!(
+                    err.message.contains("depth limit"),
+                    "{src:?} -> {t:?}: {err}"
+                ),
+            }
+        }
+    }
+    assert!(n >= 10, "corpus too small: {n}");
 }
