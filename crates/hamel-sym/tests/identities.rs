@@ -349,3 +349,89 @@ fn deep_expressions_do_not_overflow_the_stack() {
     let t = c.dt(e);
     assert_eq!(t, Context::ZERO); // x and y are parameters
 }
+
+#[test]
+fn differentiator_memo_is_shared_across_calls() {
+    use hamel_sym::{parse, Context, DiffCache, Differentiator};
+    let mut c = Context::new();
+    let t = parse(
+        &mut c,
+        "1/2*m*(x'^2 + y'^2) + 1/2*J*(x'*cos(a) + y'*sin(a))^2 + k*x*y*cos(a)",
+    )
+    .unwrap();
+    let x = c.coordinate("x");
+    let xd = c.symbol("x'");
+    let yd = c.symbol("y'");
+    // dT/dq'_j for both j, then d/dx of those with one memo
+    let px = c.diff(t, xd);
+    let py = c.diff(t, yd);
+    let a_sym = c.symbol("a");
+    let mut dx = Differentiator::partial(&c, a_sym);
+    let a = dx.diff(&mut c, px);
+    let after_first = dx.memo_len();
+    let b = dx.diff(&mut c, py);
+    assert!(
+        dx.memo_len() < 2 * after_first,
+        "shared nodes are not differentiated twice"
+    );
+    assert_eq!(a, c.diff(px, a_sym));
+    assert_eq!(b, c.diff(py, a_sym));
+    let again = dx.memo_len();
+    let _ = dx.diff(&mut c, px);
+    assert_eq!(dx.memo_len(), again);
+    // DiffCache gives the same as the one-off calls
+    let mut cache = DiffCache::new();
+    assert_eq!(cache.diff(&mut c, t, xd), px);
+    assert_eq!(cache.dt(&mut c, px), c.dt(px));
+    let e = c.diff(t, x);
+    let want = parse(&mut c, "k*y*cos(a)").unwrap();
+    assert_eq!(e, want);
+    let an = c.symbol("a");
+    let e = c.diff(px, an);
+    let want = parse(
+        &mut c,
+        "J*(-x'*sin(a) + y'*cos(a))*cos(a) - J*(x'*cos(a) + y'*sin(a))*sin(a)",
+    )
+    .unwrap();
+    assert!(c.equivalent(e, want));
+}
+
+#[test]
+fn evaluation_of_derived_expressions() {
+    use hamel_sym::{parse, Context, EvalError};
+    let mut c = Context::new();
+    let e = parse(&mut c, "sin(x)^2*exp(y)/x").unwrap();
+    let x = c.symbol("x");
+    let d = c.diff(e, x);
+    let xs = c.symbol_id(x).unwrap();
+    let y = c.symbol("y");
+    let ys = c.symbol_id(y).unwrap();
+    let val = |s| {
+        if s == xs {
+            Some(0.7)
+        } else if s == ys {
+            Some(-0.3)
+        } else {
+            None
+        }
+    };
+    let got = c.eval(d, &val).unwrap();
+    let (xv, yv) = (0.7f64, -0.3f64);
+    let want = yv.exp() * (2.0 * xv.sin() * xv.cos() / xv - xv.sin().powi(2) / (xv * xv));
+    assert!((got - want).abs() < 1e-14, "{got} vs {want}");
+    let z = parse(&mut c, "z + x").unwrap();
+    match c.eval(z, &val) {
+        Err(EvalError::UnboundSymbol { name, .. }) => assert_eq!(name, "z"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn more_collect_and_equivalence() {
+    sym!("collect(a*sin(q)*x + b*sin(q) + c*x, sin(q))" => "(a*x + b)*sin(q) + c*x");
+    sym!("collect(a*sin(q)*x + b*sin(q) + c*x, sin(q))" =>> "(a*x + b)*sin(q) + c*x");
+    sym!("coeff(m*l^2*theta'' + m*l*cos(theta)*x'' + c*theta', x'', 1)" =>> "m*l*cos(theta)");
+    sym!("coeff((1 + sin(a))^2, sin(a), 1)" =>> "2");
+    sym!("simplify((x^2 - 1)/(x - 1) - (x + 1))" =>> "0");
+    sym!("simplify(cos(b)^2*sin(a)^2 + cos(a)^2*cos(b)^2 + sin(b)^2)" =>> "1");
+}
