@@ -562,10 +562,11 @@ mod tests {
                     det = -det;
                 }
                 det *= x[k][k];
-                for i in k + 1..5 {
-                    let f = x[i][k] / x[k][k];
-                    for j in k..5 {
-                        x[i][j] -= f * x[k][j];
+                let pivot_row = x[k].clone();
+                for row in x.iter_mut().skip(k + 1) {
+                    let f = row[k] / pivot_row[k];
+                    for (xj, pj) in row.iter_mut().zip(&pivot_row).skip(k) {
+                        *xj -= f * pj;
                     }
                 }
             }

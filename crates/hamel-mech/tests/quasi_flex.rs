@@ -27,6 +27,8 @@
 //! `6m(U' + QW − RV) = −6 m g sin θ`, …, `d/dt(J ω) + ω × J ω = 0`, with an inertia that
 //! differs from the rigid one only at second order in η.
 
+#![allow(clippy::needless_range_loop)] // index notation of the formulas
+
 use hamel_mech::lagrange::lagrange;
 use hamel_mech::model::{BuildOptions, Model, System};
 use hamel_mech::quasi;

@@ -18,6 +18,8 @@
 //!
 //! (the last three are `J ω' + ω × J ω = M` with `J = [[Jxx, 0, −Jxz], [0, Jyy, 0], [−Jxz, 0, Jzz]]`).
 
+#![allow(clippy::needless_range_loop)] // index notation of the formulas
+
 use hamel_mech::lagrange::lagrange;
 use hamel_mech::model::{BuildOptions, Model, System};
 use hamel_mech::quasi::{self, QuasiError};
