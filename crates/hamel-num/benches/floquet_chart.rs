@@ -6,6 +6,11 @@
 //!
 //! hamel: `floquet_with_jacobian` per cell, DOP853 with a fixed step count (verified against a
 //! tight adaptive run on a subset of cells), `linear_in_states`, parallel over cells with rayon.
+//! 18 steps per period give max rel. error 9e-7 in max|mu| (14: 6e-6, 24: 1e-7).
+//!
+//! The machine is shared: wall time depends on the load average (printed); CPU time (all
+//! threads, from /proc/self/stat) is the steadier figure. On an idle 2-core box the wall time
+//! of the rayon chart is about half its CPU time.
 
 use hamel_num::floquet::{floquet_with_jacobian, FloquetMethod, FloquetOptions};
 use hamel_num::ode::{Dopri5, Integrator, OdeOptions, Output};
