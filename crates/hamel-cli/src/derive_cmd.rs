@@ -54,8 +54,14 @@ pub struct DeriveArgs {
 /// A user error of the command line.
 #[derive(Debug)]
 pub enum DeriveError {
-    Pair { flag: &'static str, given: String },
-    Number { name: String, value: String },
+    Pair {
+        flag: &'static str,
+        given: String,
+    },
+    Number {
+        name: String,
+        value: String,
+    },
     AtValue {
         name: String,
         value: String,
@@ -68,7 +74,9 @@ pub enum DeriveError {
 impl std::fmt::Display for DeriveError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            DeriveError::Pair { flag, given } => write!(f, "--{flag} `{given}`: expected NAME=VALUE"),
+            DeriveError::Pair { flag, given } => {
+                write!(f, "--{flag} `{given}`: expected NAME=VALUE")
+            }
             DeriveError::Number { name, value } => {
                 write!(f, "--set {name}: `{value}` is not a number")
             }
@@ -182,14 +190,24 @@ fn equations(d: &mut Derived) -> Vec<(ExprId, ExprId)> {
     if plain && d.eom.method != Method::Quasi {
         let mut map = Vec::new();
         for cf in &d.eom.constraint_forces {
-            let i = d.sys.coordinates.iter().position(|&c| c == cf.coordinate).expect("coordinate");
+            let i = d
+                .sys
+                .coordinates
+                .iter()
+                .position(|&c| c == cf.coordinate)
+                .expect("coordinate");
             let g1 = hamel_mech::matrix_util::Partials::new().dt(ctx, cf.motion);
             map.push((d.sys.coordinates[i], cf.motion));
             map.push((d.sys.rates[i], g1));
         }
         let forces = subs_all(ctx, &d.sys.forces, &map);
         for (k, &c) in d.eom.coordinates.iter().enumerate() {
-            let i = d.sys.coordinates.iter().position(|&x| x == c).expect("coordinate");
+            let i = d
+                .sys
+                .coordinates
+                .iter()
+                .position(|&x| x == c)
+                .expect("coordinate");
             q_free[k] = forces[i];
         }
     }
@@ -228,17 +246,36 @@ fn print_text(d: &mut Derived) -> String {
     }
     let coords: Vec<String> = d.eom.coordinates.iter().map(|&c| name(&d.ctx, c)).collect();
     let speeds: Vec<String> = d.eom.speeds.iter().map(|&c| name(&d.ctx, c)).collect();
-    out.push_str(&format!("coordinates: {}\nspeeds: {}\n", coords.join(", "), speeds.join(", ")));
+    out.push_str(&format!(
+        "coordinates: {}\nspeeds: {}\n",
+        coords.join(", "),
+        speeds.join(", ")
+    ));
     out.push_str("parameters:\n");
     for p in &d.sys.parameters {
-        let v = p.value.map(|v| format!("{v}")).unwrap_or_else(|| "(unset)".into());
-        let u = p.unit.as_deref().map(|u| format!(" {u}")).unwrap_or_default();
-        let doc = p.doc.as_deref().map(|s| format!("  ({s})")).unwrap_or_default();
+        let v = p
+            .value
+            .map(|v| format!("{v}"))
+            .unwrap_or_else(|| "(unset)".into());
+        let u = p
+            .unit
+            .as_deref()
+            .map(|u| format!(" {u}"))
+            .unwrap_or_default();
+        let doc = p
+            .doc
+            .as_deref()
+            .map(|s| format!("  ({s})"))
+            .unwrap_or_default();
         out.push_str(&format!("  {} = {v}{u}{doc}\n", p.name));
     }
     out.push_str("equations of motion:\n");
     for (l, r) in equations(d) {
-        out.push_str(&format!("  {} = {}\n", to_text(&d.ctx, l), to_text(&d.ctx, r)));
+        out.push_str(&format!(
+            "  {} = {}\n",
+            to_text(&d.ctx, l),
+            to_text(&d.ctx, r)
+        ));
     }
     if d.eom.speeds != d.eom.kinematics {
         out.push_str("kinematics:\n");
@@ -284,7 +321,11 @@ fn print_text(d: &mut Derived) -> String {
 fn print_latex(d: &mut Derived) -> String {
     let mut lines = Vec::new();
     for (l, r) in equations(d) {
-        lines.push(format!("{} &= {}", to_latex(&d.ctx, l), to_latex(&d.ctx, r)));
+        lines.push(format!(
+            "{} &= {}",
+            to_latex(&d.ctx, l),
+            to_latex(&d.ctx, r)
+        ));
     }
     for cf in d.eom.constraint_forces.clone() {
         let f = d.ctx.simplify(cf.force);
@@ -299,7 +340,12 @@ fn print_latex(d: &mut Derived) -> String {
         for (label, m) in [("M", &lin.mass), ("C", &lin.damping), ("K", &lin.stiffness)] {
             let rows: Vec<String> = m
                 .iter()
-                .map(|row| row.iter().map(|&e| to_latex(&d.ctx, e)).collect::<Vec<_>>().join(" & "))
+                .map(|row| {
+                    row.iter()
+                        .map(|&e| to_latex(&d.ctx, e))
+                        .collect::<Vec<_>>()
+                        .join(" & ")
+                })
                 .collect();
             lines.push(format!(
                 "{label} &= \\begin{{bmatrix}} {} \\end{{bmatrix}}",
@@ -307,7 +353,10 @@ fn print_latex(d: &mut Derived) -> String {
             ));
         }
     }
-    format!("\\begin{{aligned}}\n{}\n\\end{{aligned}}\n", lines.join(" \\\\\n"))
+    format!(
+        "\\begin{{aligned}}\n{}\n\\end{{aligned}}\n",
+        lines.join(" \\\\\n")
+    )
 }
 
 fn matrix_json(ctx: &Context, m: &[Vec<ExprId>]) -> Value {
@@ -320,7 +369,8 @@ fn matrix_json(ctx: &Context, m: &[Vec<ExprId>]) -> Value {
 
 fn print_json(d: &Derived) -> String {
     let ctx = &d.ctx;
-    let texts = |v: &[ExprId]| Value::Array(v.iter().map(|&e| Value::String(to_text(ctx, e))).collect());
+    let texts =
+        |v: &[ExprId]| Value::Array(v.iter().map(|&e| Value::String(to_text(ctx, e))).collect());
     let mut params = Map::new();
     for p in &d.sys.parameters {
         params.insert(

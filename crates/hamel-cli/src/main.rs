@@ -14,6 +14,7 @@ mod floquet_cmd;
 mod model_args;
 mod models_cmd;
 mod modes_cmd;
+mod run_cmd;
 mod simulate_cmd;
 mod stability_cmd;
 
@@ -45,6 +46,8 @@ enum Commands {
     Boundary(stability_cmd::BoundaryArgs),
     /// Stability chart over two parameters (modes or floquet), boundaries traced.
     Chart(stability_cmd::ChartArgs),
+    /// Run a case file: a model and a list of analyses, into one output folder.
+    Run(run_cmd::RunArgs),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +62,7 @@ fn main() -> ExitCode {
         Commands::Sweep(args) => stability_cmd::run_sweep(args),
         Commands::Boundary(args) => stability_cmd::run_boundary(args),
         Commands::Chart(args) => stability_cmd::run_chart(args),
+        Commands::Run(args) => run_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -40,46 +40,7 @@ pub struct OutArgs {
     pub quiet: bool,
 }
 
-/// Split `name=value` at the first `=`.
-pub fn split_assignment<'a>(flag: &str, s: &'a str) -> Result<(&'a str, &'a str), Box<dyn Error>> {
-    match s.split_once('=') {
-        Some((k, v)) if !k.trim().is_empty() && !v.trim().is_empty() => Ok((k.trim(), v.trim())),
-        _ => Err(format!("{flag} `{s}`: expected NAME=VALUE").into()),
-    }
-}
-
-/// A number given on the command line: a float, or an expression of numbers (`2*pi`, `1/3`).
-pub fn parse_number(what: &str, s: &str) -> Result<f64, Box<dyn Error>> {
-    if let Ok(v) = s.parse::<f64>() {
-        return Ok(v);
-    }
-    let mut ctx = hamel_sym::Context::new();
-    let e =
-        hamel_sym::parse(&mut ctx, s).map_err(|e| format!("{what}: `{s}` is not a number: {e}"))?;
-    let none = |_s: hamel_sym::SymbolId| None;
-    let v = ctx
-        .eval(e, &none)
-        .map_err(|e| format!("{what}: `{s}` is not a number: {e}"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("{what}: `{s}` is {v}, expected a finite number").into())
-    }
-}
-
-/// `name=value` pairs with numeric values.
-pub fn parse_assignments(
-    flag: &str,
-    items: &[String],
-) -> Result<Vec<(String, f64)>, Box<dyn Error>> {
-    items
-        .iter()
-        .map(|s| {
-            let (k, v) = split_assignment(flag, s)?;
-            Ok((k.to_string(), parse_number(&format!("{flag} {k}"), v)?))
-        })
-        .collect()
-}
+pub use hamel::spec::{parse_assignments, split_assignment};
 
 impl ModelArgs {
     /// The model specification.

@@ -32,9 +32,20 @@ fn describe(m: &Model) -> String {
     out.push_str(&format!("  coordinates: {}\n", coords.join(", ")));
     out.push_str("  parameters:\n");
     for p in &m.parameters {
-        let v = p.value.map(|v| format!("{v}")).unwrap_or_else(|| "(no value)".into());
-        let u = p.unit.as_deref().map(|u| format!(" {u}")).unwrap_or_default();
-        let doc = p.doc.as_deref().map(|d| format!("  {d}")).unwrap_or_default();
+        let v = p
+            .value
+            .map(|v| format!("{v}"))
+            .unwrap_or_else(|| "(no value)".into());
+        let u = p
+            .unit
+            .as_deref()
+            .map(|u| format!(" {u}"))
+            .unwrap_or_default();
+        let doc = p
+            .doc
+            .as_deref()
+            .map(|d| format!("  {d}"))
+            .unwrap_or_default();
         out.push_str(&format!("    {} = {v}{u}{doc}\n", p.name));
     }
     let mut methods = vec!["lagrange", "whittaker"];

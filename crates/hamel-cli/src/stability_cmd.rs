@@ -11,17 +11,15 @@
 //!   largest growth rate or log multiplier per cell, as CSV and as an image with the
 //!   boundaries traced.
 
-use crate::model_args::{
-    out_dir, parse_number, prepare_parent, split_assignment, ModelArgs, OutArgs,
-};
+use crate::model_args::{out_dir, prepare_parent, ModelArgs, OutArgs};
 use clap::Args;
 use hamel::analysis::stability::{
     stability_boundaries, stability_chart, stability_sweep, Evaluator, PointSettings, StabilityKind,
 };
 use hamel::progress::ProgressBar;
 use hamel::results::OutputDir;
+use hamel::spec::{parse_interval, parse_range};
 use hamel_num::boundary::BoundaryOptions;
-use hamel_num::sweep::ParamRange;
 use std::error::Error;
 
 /// Options of the per-point analysis.
@@ -52,39 +50,6 @@ impl PointArgs {
 fn kind(s: &str) -> Result<StabilityKind, Box<dyn Error>> {
     StabilityKind::from_name(s)
         .ok_or_else(|| format!("ANALYSIS `{s}`: expected `modes` or `floquet`").into())
-}
-
-/// `name=start:stop:count`.
-pub fn parse_range(flag: &str, s: &str) -> Result<(String, ParamRange), Box<dyn Error>> {
-    let (name, spec) = split_assignment(flag, s)?;
-    let parts: Vec<&str> = spec.split(':').collect();
-    if parts.len() != 3 {
-        return Err(format!("{flag} `{s}`: expected NAME=START:STOP:COUNT").into());
-    }
-    let start = parse_number(&format!("{flag} {name} start"), parts[0])?;
-    let stop = parse_number(&format!("{flag} {name} stop"), parts[1])?;
-    let count: usize = parts[2]
-        .trim()
-        .parse()
-        .map_err(|_| format!("{flag} `{s}`: COUNT `{}` is not a whole number", parts[2]))?;
-    let r = ParamRange::new(start, stop, count);
-    r.validate(name).map_err(|e| format!("{flag} `{s}`: {e}"))?;
-    Ok((name.to_string(), r))
-}
-
-/// `name=lo:hi`.
-fn parse_interval(flag: &str, s: &str) -> Result<(String, f64, f64), Box<dyn Error>> {
-    let (name, spec) = split_assignment(flag, s)?;
-    let parts: Vec<&str> = spec.split(':').collect();
-    if parts.len() != 2 {
-        return Err(format!("{flag} `{s}`: expected NAME=LO:HI").into());
-    }
-    let lo = parse_number(&format!("{flag} {name} lo"), parts[0])?;
-    let hi = parse_number(&format!("{flag} {name} hi"), parts[1])?;
-    if !(lo < hi) {
-        return Err(format!("{flag} `{s}`: expected LO < HI").into());
-    }
-    Ok((name.to_string(), lo, hi))
 }
 
 #[derive(Args, Debug)]

@@ -10,6 +10,8 @@ pub mod plot;
 pub mod progress;
 pub mod results;
 pub mod session;
+pub mod spec;
 pub mod analysis;
+pub mod case;
 pub mod period;
 pub mod system;
