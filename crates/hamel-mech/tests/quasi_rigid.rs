@@ -150,6 +150,8 @@ fn random_state(ctx: &mut Context, sys: &System, eom: &EquationsOfMotion, rng: &
     for &q in &eom.coordinates {
         values.insert(ctx.symbol_id(q).unwrap(), rng.uniform(-1.2, 1.2));
     }
+    let t = ctx.time();
+    values.insert(ctx.symbol_id(t).unwrap(), rng.uniform(-3.0, 3.0));
     for &u in &eom.speeds {
         let s = ctx.symbol_id(u).unwrap();
         values.insert(s, rng.uniform(-2.0, 2.0));
@@ -419,4 +421,60 @@ fn quasi_table_of_the_wrong_size_is_an_error() {
         ),
         "{err}"
     );
+}
+
+/// A time-dependent quasi-velocity map (velocity components in a frame turning at the rate
+/// `W` about z), where the `β_lr = Σ_i ∂A_li/∂t G_ir` term and `∂T*/∂t` matter: Hamel's
+/// equations are still `Gᵀ` times Lagrange's, at random states, times and accelerations; and
+/// they are the rotating-frame equations `m(u1' − W u2) = −k(...)`, exactly.
+#[test]
+fn time_dependent_quasi_map_is_gt_times_lagrange() {
+    let src = r#"
+name = "particle seen from a turning frame"
+coordinates = ["x", "y"]
+kinetic = "m*(x'^2 + y'^2)/2"
+potential = "k*(x^2 + y^2)/2 + c*x"
+[quasi]
+u1 = "cos(W*t)*x' + sin(W*t)*y'"
+u2 = "-sin(W*t)*x' + cos(W*t)*y'"
+[parameters]
+m = { value = 2.0 }
+k = { value = 3.0 }
+c = { value = 0.5 }
+W = { value = 0.7 }
+"#;
+    let mut ctx = Context::new();
+    let sys = build(&mut ctx, src);
+    let eom = quasi::derive(&mut ctx, &sys).expect("quasi derivation");
+    let rl = lagrange_residual(&mut ctx, &sys);
+    let rq = eom.residual(&mut ctx);
+    let mut rng = Lcg(77);
+    for _ in 0..10 {
+        let st = random_state(&mut ctx, &sys, &eom, &mut rng);
+        let f = |s: SymbolId| st.values.get(&s).copied();
+        let l = ctx.eval_many(&rl, &f).unwrap();
+        let q = ctx.eval_many(&rq, &f).unwrap();
+        let scale = 1.0 + l.iter().chain(&q).fold(0.0f64, |a, x| a.max(x.abs()));
+        for r in 0..2 {
+            let transformed: f64 = (0..2).map(|i| st.g[i][r] * l[i]).sum();
+            assert!(
+                (transformed - q[r]).abs() <= 1e-12 * scale,
+                "equation {r}: {transformed} vs {}",
+                q[r]
+            );
+        }
+    }
+    // u1' − W u2 is the acceleration along the turning x axis
+    let expected = [
+        "m*(u1' - W*u2) + k*(x*cos(W*t) + y*sin(W*t)) + c*cos(W*t)",
+        "m*(u2' + W*u1) + k*(-x*sin(W*t) + y*cos(W*t)) - c*sin(W*t)",
+    ];
+    for (r, e) in expected.iter().enumerate() {
+        let e = p(&mut ctx, e);
+        let d = ctx.sub(rq[r], e);
+        assert!(ctx.equivalent(d, Context::ZERO), "equation {r}: {}", {
+            let s = ctx.simplify(d);
+            to_text(&ctx, s)
+        });
+    }
 }
