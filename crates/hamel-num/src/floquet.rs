@@ -67,7 +67,7 @@ impl Default for ShootingOptions {
 /// |---|---|---|---|
 /// | `period` | f64 | NaN (must be set) | period `T` of the system (s) |
 /// | `method` | [`FloquetMethod`] | adaptive DOP853, rtol 1e-10, atol 1e-12, no blow-up bound | integration of the variational equations |
-/// | `linear_in_states` | bool | false | the system is linear in `x`: skip the base solution, evaluate `J(t, x0)` |
+/// | `linear_in_states` | bool | false | the system is linear in `x`: skip the base solution, evaluate `J(t, x0)` (ignored when shooting) |
 /// | `shooting` | Option<[`ShootingOptions`]> | None | find the periodic orbit from `base_state` first |
 /// | `check_period` | bool | false | verify `f(t + T) = f(t)` at sample times and states |
 /// | `stability_tol` | f64 | 1e-6 | `max|μ| < 1 - tol` stable, `> 1 + tol` unstable, else marginal |
@@ -396,6 +396,16 @@ pub fn check_period<D: Dynamics + ?Sized>(
     period: f64,
 ) -> Result<(), FloquetError> {
     let n = sys.nstates();
+    if base_state.len() != n || params.len() != sys.nparams() {
+        return Err(FloquetError::InvalidInput {
+            what: format!(
+                "base state has {} entries (system: {n} states), {} parameters given (system: {})",
+                base_state.len(),
+                params.len(),
+                sys.nparams()
+            ),
+        });
+    }
     let mut f0 = vec![0.0; n];
     let mut f1 = vec![0.0; n];
     let mut x = base_state.to_vec();
