@@ -46,6 +46,19 @@ fn time_ms<R>(runs: usize, mut f: impl FnMut() -> R) -> f64 {
     median(v)
 }
 
+/// Median wall time of `f(setup())` over `runs` runs, in ms, without the setup.
+fn time_ms_with<S, R>(runs: usize, mut setup: impl FnMut() -> S, mut f: impl FnMut(S) -> R) -> f64 {
+    let v = (0..runs)
+        .map(|_| {
+            let s = setup();
+            let t0 = Instant::now();
+            black_box(f(s));
+            t0.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    median(v)
+}
+
 /// ns per call of `f` on a set of input points: the best of several batches of ~20 ms.
 fn ns_per_eval(points: &[Vec<f64>], mut f: impl FnMut(&[f64]) -> f64) -> f64 {
     // calibrate
@@ -115,16 +128,11 @@ fn row<const N: usize, const NI: usize, const NP: usize>(
     let model = FlexModel::build(&mut c, N);
     let inputs = model.inputs();
     assert_eq!(inputs.len(), NI);
-    let simplify_ms = time_ms(runs, || {
-        let mut c2 = c.clone();
-        c2.simplify(model.t)
-    });
-    let ts = c.simplify(model.t);
-    let diff_ms = time_ms(runs, || {
-        let mut c2 = c.clone();
-        model.momenta(&mut c2, model.t)
-    });
+    // each timed on a copy of the context as built (the copy is not timed)
+    let diff_ms = time_ms_with(runs, || c.clone(), |mut c2| model.momenta(&mut c2, model.t));
+    let simplify_ms = time_ms_with(runs, || c.clone(), |mut c2| c2.simplify(model.t));
     let p = model.momenta(&mut c, model.t);
+    let ts = c.simplify(model.t);
     assert_eq!(p.len(), NP);
     let compile_t_ms = time_ms(runs, || Tape::compile(&c, &inputs, &[model.t]).unwrap());
     let compile_p_ms = time_ms(runs, || Tape::compile(&c, &inputs, &p).unwrap());
@@ -238,6 +246,55 @@ fn window_table<const N: usize>() {
     }
 }
 
+/// Lagrange's equations M q'' = f: derivation time, operations after CSE (to compare with
+/// SymPy's count_ops after cse in BASELINE.md) and ns per evaluation of M and f together.
+fn eom_row(n: usize, runs: usize) -> String {
+    let mut c = Context::new();
+    let model = FlexModel::build(&mut c, n);
+    let derive_ms = time_ms_with(
+        runs.min(3),
+        || c.clone(),
+        |mut c2| {
+            let p = model.momenta(&mut c2, model.t);
+            model.mass_and_forcing(&mut c2, &p)
+        },
+    );
+    let p = model.momenta(&mut c, model.t);
+    let (m, f) = model.mass_and_forcing(&mut c, &p);
+    let mut inputs = model.inputs();
+    inputs.extend(model.eom_parameters(&mut c));
+    let outs: Vec<_> = m.iter().chain(&f).copied().collect();
+    let t0 = Instant::now();
+    let tape = Tape::compile(&c, &inputs, &outs).unwrap();
+    let compile_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let t0 = Instant::now();
+    let src = rust_source(&c, "eom", &inputs, &outs).unwrap();
+    let codegen_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let points: Vec<Vec<f64>> = (1..=8)
+        .map(|s| {
+            let mut x = sample_inputs(n, s);
+            x.push(9.81);
+            x.extend((1..=n).map(|i| 100.0 * i as f64));
+            x
+        })
+        .collect();
+    let mut work = tape.work_buffer();
+    let mut o = vec![0.0; outs.len()];
+    let ns = ns_per_eval(&points, |x| {
+        tape.eval(x, &mut work, &mut o);
+        o[0]
+    });
+    format!(
+        "| {n} | {} | {derive_ms:.1} | {compile_ms:.1} | {codegen_ms:.1} ({} kB) | {} | {} | {} | {:.1} |",
+        6 + n,
+        src.len() / 1000,
+        c.dag_size(&outs),
+        tape.op_count(),
+        tape.work_len(),
+        ns / 1e3
+    )
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     if std::env::args().any(|a| a == "--windows") {
@@ -268,6 +325,12 @@ fn main() {
             generated::flex8_momenta,
         ),
     ];
+    println!("\nLagrange's equations M q'' = f (M upper triangle + f in one tape)\n");
+    println!("| N | dof | derive M, f from T (incl. dT/dq'), ms | compile tape, ms | rust_source, ms | DAG nodes | ops after CSE | work | tape us/eval |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for n in MODE_COUNTS {
+        println!("{}", eom_row(n, runs));
+    }
     println!("\nStages, ms (median of {runs} runs on a fresh context)\n");
     println!("| N | build T | simplify T | dT/dq' (all) | compile T | compile dT/dq' | rust_source both |");
     println!("|---|---|---|---|---|---|---|");

@@ -96,6 +96,71 @@ impl FlexModel {
     pub fn momenta(&self, c: &mut Context, t: ExprId) -> Vec<ExprId> {
         self.qd.iter().map(|&v| c.diff(t, v)).collect()
     }
+
+    /// Extra parameters of the equations of motion: gravity g, then modal stiffnesses k_i.
+    pub fn eom_parameters(&self, c: &mut Context) -> Vec<ExprId> {
+        let mut v = vec![c.symbol("g")];
+        v.extend((1..=self.n_modes).map(|i| c.symbol(&format!("k{i}"))));
+        v
+    }
+
+    /// Lagrange's equations M q'' = f of the peer model (V = -g sum m_p z_p + 1/2 sum k_i
+    /// eta_i^2, z down), from the momenta p: M_jk = dp_j/dq'_k (upper triangle, row by row)
+    /// and f_j = dL/dq_j - sum_k dp_j/dq_k q'_k. One memoising differentiator per variable.
+    pub fn mass_and_forcing(&self, c: &mut Context, p: &[ExprId]) -> (Vec<ExprId>, Vec<ExprId>) {
+        let nq = self.q.len();
+        let params = self.eom_parameters(c);
+        let g = params[0];
+        // potential energy
+        let l = rotation_321(c, self.q[3], self.q[4], self.q[5]);
+        let mut vt = Vec::new();
+        for pm in 0..P_MASSES {
+            let mut ts = vec![self.q[2]];
+            for j in 0..3 {
+                let mut rs = vec![c.rational(POSITIONS[pm][j], 100)];
+                for i in 0..self.n_modes {
+                    let phi = c.rational(MODES[i][pm][j], 100);
+                    rs.push(c.mul(phi, self.q[6 + i]));
+                }
+                let r = c.add_many(rs);
+                ts.push(c.mul(l[2][j], r));
+            }
+            let zp = c.add_many(ts);
+            let mg = c.mul_many([Context::MINUS_ONE, g, self.masses[pm], zp]);
+            vt.push(mg);
+        }
+        for i in 0..self.n_modes {
+            let e2 = c.powi(self.q[6 + i], 2);
+            vt.push(c.mul_many([Context::HALF, params[1 + i], e2]));
+        }
+        let v = c.add_many(vt);
+        let lag = c.sub(self.t, v);
+        let mut m = Vec::new();
+        let mut dpdq: Vec<Vec<ExprId>> = Vec::new();
+        for k in 0..nq {
+            let mut dv = hamel_sym::Differentiator::partial(c, self.qd[k]);
+            let col = dv.diff_many(c, p);
+            let mut dq = hamel_sym::Differentiator::partial(c, self.q[k]);
+            dpdq.push(dq.diff_many(c, p));
+            m.push(col);
+        }
+        let mut upper = Vec::new();
+        for j in 0..nq {
+            for k in j..nq {
+                upper.push(m[k][j]);
+            }
+        }
+        let mut f = Vec::new();
+        for j in 0..nq {
+            let mut ts = vec![c.diff(lag, self.q[j])];
+            for k in 0..nq {
+                let t = c.mul(dpdq[k][j], self.qd[k]);
+                ts.push(c.neg(t));
+            }
+            f.push(c.add_many(ts));
+        }
+        (upper, f)
+    }
 }
 
 /// Body-to-inertial rotation matrix of 3-2-1 Euler angles, L = Rz(psi) Ry(theta) Rx(phi).
