@@ -11,6 +11,7 @@ pub mod equilibrium;
 pub mod floquet;
 pub mod linalg;
 pub mod linearize;
+pub mod mathieu;
 pub mod modes;
 pub mod ode;
 pub mod sweep;
