@@ -368,3 +368,106 @@ fn flex_kinetic_energy_tape_equals_hand_written() {
     check::<4>();
     check::<8>();
 }
+
+/// Lagrange's M and f of the benchmark body agree with the hand-written energies: T is
+/// quadratic in q', so M_jk = T(e_j + e_k) - T(e_j) - T(e_k); f = dL/dq - (dp/dq) q' with the
+/// partial derivatives by central differences of the hand-written T, p and V.
+#[test]
+fn flex_equations_of_motion_match_the_hand_written_energies() {
+    use flex_model::*;
+    const N: usize = 2;
+    let nq = 6 + N;
+    let mut c = Context::new();
+    let model = FlexModel::build(&mut c, N);
+    let p = model.momenta(&mut c, model.t);
+    let (m_upper, f) = model.mass_and_forcing(&mut c, &p);
+    let mut inputs = model.inputs();
+    inputs.extend(model.eom_parameters(&mut c));
+    let outs: Vec<ExprId> = m_upper.iter().chain(&f).copied().collect();
+    let tape = Tape::compile(&c, &inputs, &outs).unwrap();
+    let d = FlexData::<N>::new();
+    let (g, k) = (9.81, [40.0, 90.0]);
+    let potential = |x: &[f64]| {
+        let (sth, cth) = x[4].sin_cos();
+        let (sph, cph) = x[5].sin_cos();
+        let mut v = 0.5 * (k[0] * x[6] * x[6] + k[1] * x[7] * x[7]);
+        for pm in 0..P_MASSES {
+            let mut r = d.pos[pm];
+            for i in 0..N {
+                for j in 0..3 {
+                    r[j] += d.modes[i][pm][j] * x[6 + i];
+                }
+            }
+            let z = x[2] - sth * r[0] + sph * cth * r[1] + cph * cth * r[2];
+            v -= g * x[2 * nq + pm] * z;
+        }
+        v
+    };
+    for seed in 1..4 {
+        let x = sample_inputs(N, seed);
+        let mut xin = x.clone();
+        xin.push(g);
+        xin.extend(k);
+        let got = tape.eval_to_vec(&xin);
+        // mass matrix from the quadratic form
+        let t_at = |qd: &[f64]| {
+            let mut y = x.clone();
+            y[nq..2 * nq].copy_from_slice(qd);
+            kinetic_energy_by_hand(&d, &y)
+        };
+        let mut at = 0;
+        let mut mscale = 0.0f64;
+        let mut mh = vec![0.0; nq * nq];
+        for j in 0..nq {
+            for kk in j..nq {
+                let mut e = vec![0.0; nq];
+                e[j] += 1.0;
+                e[kk] += 1.0;
+                let ej: Vec<f64> = (0..nq).map(|i| (i == j) as u8 as f64).collect();
+                let ek: Vec<f64> = (0..nq).map(|i| (i == kk) as u8 as f64).collect();
+                let v = if j == kk {
+                    2.0 * t_at(&ej)
+                } else {
+                    t_at(&e) - t_at(&ej) - t_at(&ek)
+                };
+                mh[at] = v;
+                mscale = mscale.max(v.abs());
+                at += 1;
+            }
+        }
+        for (a, (h, s)) in mh[..at].iter().zip(&got[..at]).enumerate() {
+            assert!((h - s).abs() <= 1e-10 * mscale, "M entry {a}: {s} vs {h}");
+        }
+        // forcing by central differences (step 1e-6, truncation ~1e-12 relative)
+        let hstep = 1e-6;
+        let lag = |y: &[f64]| kinetic_energy_by_hand(&d, y) - potential(y);
+        let mut fscale = 0.0f64;
+        let mut fh = vec![0.0; nq];
+        for j in 0..nq {
+            let (mut a, mut b) = (x.clone(), x.clone());
+            a[j] += hstep;
+            b[j] -= hstep;
+            let dl = (lag(&a) - lag(&b)) / (2.0 * hstep);
+            let (mut pa, mut pb) = (vec![0.0; nq], vec![0.0; nq]);
+            let mut acc = dl;
+            for kk in 0..nq {
+                let (mut a, mut b) = (x.clone(), x.clone());
+                a[kk] += hstep;
+                b[kk] -= hstep;
+                momenta_by_hand(&d, &a, &mut pa);
+                momenta_by_hand(&d, &b, &mut pb);
+                acc -= (pa[j] - pb[j]) / (2.0 * hstep) * x[nq + kk];
+            }
+            fh[j] = acc;
+            fscale = fscale.max(acc.abs());
+        }
+        for j in 0..nq {
+            let s = got[at + j];
+            assert!(
+                (s - fh[j]).abs() <= 1e-6 * fscale,
+                "f_{j}: tape {s} vs finite differences {}",
+                fh[j]
+            );
+        }
+    }
+}
