@@ -394,8 +394,8 @@ fn flex_equations_of_motion_match_the_hand_written_energies() {
         for pm in 0..P_MASSES {
             let mut r = d.pos[pm];
             for i in 0..N {
-                for j in 0..3 {
-                    r[j] += d.modes[i][pm][j] * x[6 + i];
+                for (rj, phi) in r.iter_mut().zip(&d.modes[i][pm]) {
+                    *rj += phi * x[6 + i];
                 }
             }
             let z = x[2] - sth * r[0] + sph * cth * r[1] + cph * cth * r[2];
