@@ -471,3 +471,32 @@ fn flex_equations_of_motion_match_the_hand_written_energies() {
         }
     }
 }
+
+/// Very deep expressions compile and run without recursion problems.
+#[test]
+fn deep_expressions_compile() {
+    let mut c = Context::new();
+    let x = c.symbol("x");
+    let mut e = x;
+    let mut want = 0.4_f64;
+    let xv = want;
+    for k in 0..20_000 {
+        if k % 2 == 0 {
+            e = c.sin(e);
+            want = want.sin();
+        } else {
+            let h = Context::HALF;
+            let he = c.mul(h, e);
+            e = c.add(he, x);
+            want = 0.5 * want + xv;
+        }
+    }
+    let t = Tape::compile(&c, &[x], &[e]).unwrap();
+    // per pair of levels: sin, and x + 0.5*(...) as one multiply-add (two operations)
+    assert_eq!(t.op_count(), 30_000);
+    assert_eq!(t.len(), 20_000);
+    let got = t.eval_to_vec(&[xv])[0];
+    assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+    let src = rust_source(&c, "deep", &[x], &[e]).unwrap();
+    assert_eq!(src.matches("let v").count(), 20_001);
+}
