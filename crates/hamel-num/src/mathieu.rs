@@ -105,7 +105,13 @@ fn matrix(which: Characteristic, q: f64, m: usize) -> (Vec<f64>, Vec<f64>, usize
         Characteristic::A(r) if r % 2 == 0 => {
             let d = (0..m).map(|k| (4 * k * k) as f64).collect();
             let e = (0..m - 1)
-                .map(|k| if k == 0 { std::f64::consts::SQRT_2 * q } else { q })
+                .map(|k| {
+                    if k == 0 {
+                        std::f64::consts::SQRT_2 * q
+                    } else {
+                        q
+                    }
+                })
                 .collect();
             (d, e, r / 2)
         }
@@ -192,7 +198,10 @@ mod tests {
             (mathieu_a(0, q), -q * q / 2.0 + 7.0 * q.powi(4) / 128.0),
             (mathieu_a(1, q), 1.0 + q - q * q / 8.0 - q.powi(3) / 64.0),
             (mathieu_b(1, q), 1.0 - q - q * q / 8.0 + q.powi(3) / 64.0),
-            (mathieu_b(2, q), 4.0 - q * q / 12.0 + 5.0 * q.powi(4) / 13824.0),
+            (
+                mathieu_b(2, q),
+                4.0 - q * q / 12.0 + 5.0 * q.powi(4) / 13824.0,
+            ),
             (
                 mathieu_a(2, q),
                 4.0 + 5.0 * q * q / 12.0 - 763.0 * q.powi(4) / 13824.0,

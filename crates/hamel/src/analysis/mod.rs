@@ -8,7 +8,9 @@
 //! | equilibrium + modes | [`modes`] | time-invariant equations |
 //! | Floquet multipliers | [`floquet`] | time-periodic equations |
 //! | sweeps, boundaries, charts | [`stability`] | either of the two above at each point |
+//! | boundary curves, side-by-side simulations | [`compose`] | the analyses above |
 
+pub mod compose;
 pub mod floquet;
 pub mod modes;
 pub mod simulate;

@@ -1,0 +1,683 @@
+//! Analyses composed of the others:
+//!
+//! - [`boundary_curve`]: for each value of an *outer* parameter, every stability boundary in an
+//!   *inner* parameter (a stability boundary traced through a plane, e.g. the smallest unstable
+//!   amplitude against frequency ratio), with parameters *tied* to the outer one by
+//!   expressions (e.g. `zeta = "0.01/rho"`) and *reference* curves (closed forms) evaluated
+//!   beside it;
+//! - [`compare`]: several simulations plotted panel by panel, side by side.
+//!
+//! Expressions (ties, references) are parsed by `hamel-sym` and evaluated with the current
+//! parameter values by name (`pi` and the usual functions are available); a reference that is
+//! not real at a point (e.g. `sqrt` of a negative number) is left out there.
+
+use super::simulate::Simulation;
+use super::stability::{
+    stability_boundaries, BoundaryCrossing, Evaluator, PointSettings, StabilityKind,
+};
+use super::AnalysisError;
+use crate::plot::{plot_lines, plot_time_history, Axis, Curve, LineKind, LinePanel, PlotStyle};
+use crate::plot::{Signal, TimePanel};
+use crate::results::{OutputDir, Table};
+use crate::session::Session;
+use hamel_num::boundary::BoundaryOptions;
+use hamel_num::sweep::ParamRange;
+use hamel_num::Dynamics;
+use hamel_sym::{Context, ExprId};
+use rayon::prelude::*;
+
+/// A parameter expression parsed once and evaluated by parameter name.
+#[derive(Debug)]
+pub struct ParamExpr {
+    /// The source text.
+    pub text: String,
+    ctx: Context,
+    expr: ExprId,
+}
+
+impl ParamExpr {
+    /// Parse `text`; `what` names it in errors.
+    pub fn parse(what: &str, text: &str) -> Result<ParamExpr, AnalysisError> {
+        let mut ctx = Context::new();
+        let expr = hamel_sym::parse(&mut ctx, text).map_err(|e| AnalysisError::BadOption {
+            name: what.to_string(),
+            value: text.to_string(),
+            expected: format!("an expression of the parameters ({e})"),
+        })?;
+        Ok(ParamExpr {
+            text: text.to_string(),
+            ctx,
+            expr,
+        })
+    }
+
+    /// Names of the symbols the expression uses (constants like `pi` excluded).
+    pub fn symbols(&self) -> Vec<String> {
+        self.ctx
+            .free_symbols(self.expr)
+            .into_iter()
+            .map(|s| self.ctx.symbol_name(s).to_string())
+            .collect()
+    }
+
+    /// Evaluate with `names[i] = values[i]`; an unknown symbol is an error naming it.
+    pub fn eval(&self, what: &str, names: &[String], values: &[f64]) -> Result<f64, AnalysisError> {
+        let lookup = |s: hamel_sym::SymbolId| {
+            let n = self.ctx.symbol_name(s);
+            names.iter().position(|m| m == n).map(|i| values[i])
+        };
+        self.ctx
+            .eval(self.expr, &lookup)
+            .map_err(|e| AnalysisError::BadOption {
+                name: what.to_string(),
+                value: self.text.clone(),
+                expected: format!(
+                    "an expression of the model's parameters ({}): {e}",
+                    names.join(", ")
+                ),
+            })
+    }
+}
+
+/// What [`boundary_curve`] traces.
+#[derive(Clone, Debug)]
+pub struct BoundaryCurveSpec {
+    /// The outer parameter and its values.
+    pub outer: (String, ParamRange),
+    /// The inner parameter and the interval searched at each outer value.
+    pub inner: (String, f64, f64),
+    /// `parameter = expression` set at each outer value (the expression may use any
+    /// parameter, the outer one included, but not the inner one).
+    pub ties: Vec<(String, String)>,
+    /// Named closed forms of the outer parameter (and the others), in units of the inner
+    /// one, evaluated at each outer value and drawn beside the computed boundaries.
+    pub references: Vec<(String, String)>,
+    /// Boundary search settings of each inner search.
+    pub boundary: BoundaryOptions,
+}
+
+/// The boundaries in the inner parameter at each outer value.
+#[derive(Clone, Debug)]
+pub struct BoundaryCurve {
+    pub model: String,
+    pub outer: String,
+    pub inner: String,
+    /// Inner search interval.
+    pub lo: f64,
+    pub hi: f64,
+    /// Outer values.
+    pub values: Vec<f64>,
+    /// Every boundary at each outer value, ascending in the inner parameter.
+    pub crossings: Vec<Vec<BoundaryCrossing>>,
+    /// Whether the system is unstable at the inner value `lo`.
+    pub unstable_at_lo: Vec<bool>,
+    /// The smallest inner value in `[lo, hi]` at which the system is unstable (`lo` itself if
+    /// unstable there, else the first destabilising boundary; `None`: stable throughout).
+    pub first_unstable: Vec<Option<f64>>,
+    /// Tied parameters and their values at each outer value.
+    pub tied: Vec<(String, Vec<f64>)>,
+    /// Reference curves (name, expression, value at each outer value; NaN where not real).
+    pub references: Vec<(String, String, Vec<f64>)>,
+}
+
+/// For each outer value: set it and the tied parameters, then find every boundary of the
+/// inner parameter in `[lo, hi]` (parallel over the outer values).
+pub fn boundary_curve(
+    session: &mut Session,
+    x0: &[f64],
+    params: &[f64],
+    kind: StabilityKind,
+    settings: &PointSettings,
+    spec: &BoundaryCurveSpec,
+) -> Result<BoundaryCurve, AnalysisError> {
+    let (outer, range) = (&spec.outer.0, &spec.outer.1);
+    let (inner, lo, hi) = (&spec.inner.0, spec.inner.1, spec.inner.2);
+    if outer == inner {
+        return Err(AnalysisError::BadOption {
+            name: "boundary curve".into(),
+            value: outer.clone(),
+            expected: "different outer and inner parameters".into(),
+        });
+    }
+    if range.count == 0
+        || !(range.start.is_finite() && range.stop.is_finite())
+        || (range.count > 1 && range.start >= range.stop)
+    {
+        return Err(AnalysisError::BadOption {
+            name: format!("range of {outer}"),
+            value: format!("{}:{}:{}", range.start, range.stop, range.count),
+            expected: "START < STOP, both finite, COUNT >= 1".into(),
+        });
+    }
+    let values = range.values();
+    let names = session.compiled.param_names();
+    let ko = session.param_index(outer)?;
+    session.param_index(inner)?;
+    let mut ties = Vec::new();
+    for (p, text) in &spec.ties {
+        let k = session.param_index(p)?;
+        let what = format!("tie {p}");
+        let e = ParamExpr::parse(&what, text)?;
+        if e.symbols().iter().any(|s| s == inner) {
+            return Err(AnalysisError::BadOption {
+                name: what,
+                value: text.clone(),
+                expected: format!("an expression without the inner parameter `{inner}`"),
+            });
+        }
+        if p == outer || p == inner {
+            return Err(AnalysisError::BadOption {
+                name: what,
+                value: text.clone(),
+                expected: "a tie of a parameter other than the outer and inner ones".into(),
+            });
+        }
+        ties.push((k, what, e));
+    }
+    let refs: Vec<(String, ParamExpr)> = spec
+        .references
+        .iter()
+        .map(|(n, t)| Ok((n.clone(), ParamExpr::parse(&format!("reference {n}"), t)?)))
+        .collect::<Result<_, AnalysisError>>()?;
+    // parameter vectors at each outer value (ties applied in the order given)
+    let mut points = Vec::with_capacity(values.len());
+    for &v in &values {
+        let mut p = params.to_vec();
+        p[ko] = v;
+        for (k, what, e) in &ties {
+            p[*k] = e.eval(what, &names, &p)?;
+        }
+        points.push(p);
+    }
+    let mut references = Vec::new();
+    for (n, e) in &refs {
+        let ys = points
+            .iter()
+            .map(|p| e.eval(&format!("reference {n}"), &names, p))
+            .collect::<Result<Vec<_>, _>>()?;
+        references.push((n.clone(), e.text.clone(), ys));
+    }
+    let ev = Evaluator::new(session, x0, kind, settings)?;
+    let ki = names.iter().position(|n| n == inner).expect("checked");
+    let per: Vec<(Vec<BoundaryCrossing>, bool)> = points
+        .par_iter()
+        .zip(values.par_iter())
+        .map(|(p, &v)| {
+            let at = |e: AnalysisError| AnalysisError::AtPoint {
+                model: ev.model().to_string(),
+                at: format!("{outer} = {v}"),
+                source: Box::new(e),
+            };
+            let rep = stability_boundaries(&ev, p, inner, lo, hi, &spec.boundary).map_err(at)?;
+            let mut pl = p.clone();
+            pl[ki] = lo;
+            let unstable = ev.metric(&ev.at(&pl).map_err(at)?) > 0.0;
+            Ok((rep.crossings, unstable))
+        })
+        .collect::<Result<_, AnalysisError>>()?;
+    let first_unstable = per
+        .iter()
+        .map(|(c, u)| {
+            if *u {
+                Some(lo)
+            } else {
+                c.iter()
+                    .find(|c| c.direction == "destabilising")
+                    .map(|c| c.value)
+            }
+        })
+        .collect();
+    let tied = ties
+        .iter()
+        .map(|(k, _, _)| (names[*k].clone(), points.iter().map(|p| p[*k]).collect()))
+        .collect();
+    Ok(BoundaryCurve {
+        model: ev.model().to_string(),
+        outer: outer.clone(),
+        inner: inner.clone(),
+        lo,
+        hi,
+        values,
+        unstable_at_lo: per.iter().map(|x| x.1).collect(),
+        crossings: per.into_iter().map(|x| x.0).collect(),
+        first_unstable,
+        tied,
+        references,
+    })
+}
+
+/// Split `(x, y)` into runs of finite `y`.
+fn finite_runs(x: &[f64], y: &[f64]) -> Vec<(Vec<f64>, Vec<f64>)> {
+    let mut out: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut cur: (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+    for (&a, &b) in x.iter().zip(y) {
+        if b.is_finite() {
+            cur.0.push(a);
+            cur.1.push(b);
+        } else if !cur.0.is_empty() {
+            out.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.0.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+impl BoundaryCurve {
+    /// `outer, first_unstable, tied..., references...` (one row per outer value; NaN: none).
+    pub fn table(&self) -> Table {
+        let mut t = Table::new()
+            .comment(format!(
+                "stability boundaries of {} in {} over [{}, {}] at each {}",
+                self.model, self.inner, self.lo, self.hi, self.outer
+            ))
+            .comment(format!(
+                "first_unstable: smallest {} in the interval at which the system is unstable (NaN: stable throughout)",
+                self.inner
+            ))
+            .column(&self.outer, "", self.values.clone())
+            .column(
+                "first_unstable",
+                "",
+                self.first_unstable
+                    .iter()
+                    .map(|v| v.unwrap_or(f64::NAN))
+                    .collect(),
+            )
+            .column(
+                "boundaries",
+                "",
+                self.crossings.iter().map(|c| c.len() as f64).collect(),
+            );
+        for (n, v) in &self.tied {
+            t = t.column(n, "", v.clone());
+        }
+        for (n, e, v) in &self.references {
+            t = t
+                .comment(format!("reference {n} = {e}"))
+                .column(n, "", v.clone());
+        }
+        t
+    }
+
+    /// Every crossing: `outer, inner, kind, direction, frequency` (kind/direction coded in
+    /// the comment lines).
+    pub fn crossings_table(&self) -> Table {
+        let (mut o, mut i, mut d, mut f) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (v, cs) in self.values.iter().zip(&self.crossings) {
+            for c in cs {
+                o.push(*v);
+                i.push(c.value);
+                d.push(if c.direction == "destabilising" {
+                    1.0
+                } else {
+                    -1.0
+                });
+                f.push(c.frequency);
+            }
+        }
+        Table::new()
+            .comment(format!(
+                "every stability boundary of {} in {} at each {}",
+                self.model, self.inner, self.outer
+            ))
+            .comment("direction: +1 destabilising, -1 restabilising as the inner parameter increases; frequency of the critical Floquet solution or mode (Hz)")
+            .column(&self.outer, "", o)
+            .column(&self.inner, "", i)
+            .column("direction", "", d)
+            .column("frequency", "Hz", f)
+    }
+
+    /// Write `STEM.csv` (first unstable value per outer value, ties, references),
+    /// `STEM-crossings.csv` (every boundary) and `STEM.png`/`.svg` (all boundaries as
+    /// markers, the first unstable value as a line, references dashed). `axes` overrides the
+    /// axis labels (outer, inner).
+    pub fn write(
+        &self,
+        out: &OutputDir,
+        stem: &str,
+        axes: Option<(Axis, Axis)>,
+    ) -> Result<(), AnalysisError> {
+        out.write_csv(&format!("{stem}.csv"), &self.table())?;
+        let ct = self.crossings_table();
+        out.write_csv(&format!("{stem}-crossings.csv"), &ct)?;
+        let (xa, ya) =
+            axes.unwrap_or_else(|| (Axis::new(&self.outer, ""), Axis::new(&self.inner, "")));
+        let first: Vec<f64> = self
+            .first_unstable
+            .iter()
+            .map(|v| v.unwrap_or(f64::NAN))
+            .collect();
+        let first_runs = finite_runs(&self.values, &first);
+        let ref_runs: Vec<(String, Vec<(Vec<f64>, Vec<f64>)>)> = self
+            .references
+            .iter()
+            .map(|(n, _, v)| (n.clone(), finite_runs(&self.values, v)))
+            .collect();
+        let cx = ct
+            .get(&self.outer)
+            .map(|c| c.values.clone())
+            .unwrap_or_default();
+        let cy = ct
+            .get(&self.inner)
+            .map(|c| c.values.clone())
+            .unwrap_or_default();
+        let mut curves = Vec::new();
+        if !cx.is_empty() {
+            curves.push(Curve::new("stability boundaries", &cx, &cy).kind(LineKind::Markers));
+        }
+        for (k, (x, y)) in first_runs.iter().enumerate() {
+            curves.push(Curve::new(
+                if k == 0 {
+                    "smallest unstable value"
+                } else {
+                    ""
+                },
+                x,
+                y,
+            ));
+        }
+        for (n, runs) in &ref_runs {
+            for (k, (x, y)) in runs.iter().enumerate() {
+                curves.push(
+                    Curve::new(if k == 0 { n.as_str() } else { "" }, x, y).kind(LineKind::Dashed),
+                );
+            }
+        }
+        if curves.is_empty() {
+            return Ok(());
+        }
+        let panel = LinePanel {
+            title: String::new(),
+            x_axis: xa,
+            y_axis: ya.with_range(self.lo, self.hi),
+            curves,
+            reference_y: Vec::new(),
+            reference_x: Vec::new(),
+        };
+        let title = format!("{}: stability boundaries in {}", self.model, self.inner);
+        for ext in ["png", "svg"] {
+            plot_lines(
+                out.file_path(&format!("{stem}.{ext}"))?,
+                &title,
+                std::slice::from_ref(&panel),
+                &PlotStyle::default(),
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// One simulation of a comparison: its legend label, the panel it is drawn in, and the run.
+#[derive(Clone, Debug)]
+pub struct CompareRun {
+    pub label: String,
+    pub panel: String,
+    pub simulation: Simulation,
+}
+
+/// Several simulations of one state, panel by panel.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// The state compared (e.g. `r`).
+    pub state: String,
+    pub runs: Vec<CompareRun>,
+}
+
+/// Collect `runs` for the state `state` (each run must have it).
+pub fn compare(state: &str, runs: Vec<CompareRun>) -> Result<Comparison, AnalysisError> {
+    for r in &runs {
+        if !r.simulation.state_names.iter().any(|n| n == state) {
+            return Err(AnalysisError::BadOption {
+                name: format!("state of run `{}`", r.label),
+                value: state.to_string(),
+                expected: format!(
+                    "one of the states of `{}`: {}",
+                    r.simulation.model,
+                    r.simulation.state_names.join(", ")
+                ),
+            });
+        }
+    }
+    if runs.is_empty() {
+        return Err(AnalysisError::BadOption {
+            name: "runs".into(),
+            value: "[]".into(),
+            expected: "at least one simulation".into(),
+        });
+    }
+    Ok(Comparison {
+        state: state.to_string(),
+        runs,
+    })
+}
+
+impl Comparison {
+    /// History of the state in run `k`.
+    pub fn series(&self, k: usize) -> Vec<f64> {
+        let s = &self.runs[k].simulation;
+        let i = s
+            .state_names
+            .iter()
+            .position(|n| *n == self.state)
+            .expect("checked in compare()");
+        s.series(i)
+    }
+
+    /// Growth of the state's envelope: ln(max|x| over the last quarter / max|x| over the
+    /// first quarter) per unit time, for each run (a crude growth rate, 1/s).
+    pub fn envelope_growth(&self) -> Vec<f64> {
+        (0..self.runs.len())
+            .map(|k| {
+                let t = &self.runs[k].simulation.t;
+                let x = self.series(k);
+                let n = x.len();
+                let q = (n / 4).max(1);
+                let m = |r: std::ops::Range<usize>| x[r].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let (a, b) = (m(0..q), m(n - q..n));
+                let dt = t[n - q / 2 - 1] - t[q / 2];
+                (b / a).ln() / dt
+            })
+            .collect()
+    }
+
+    /// Write `STEM.csv` (time and the state of every run; runs with other sample times get
+    /// their own `t` column) and `STEM.png`/`.svg`: one panel per distinct `panel`, in order
+    /// of first appearance, `columns` per row (0: all in one row).
+    pub fn write(&self, out: &OutputDir, stem: &str, columns: usize) -> Result<(), AnalysisError> {
+        let series: Vec<Vec<f64>> = (0..self.runs.len()).map(|k| self.series(k)).collect();
+        let mut t = Table::new().comment(format!("comparison of {}", self.state));
+        for (k, r) in self.runs.iter().enumerate() {
+            t = t
+                .comment(format!(
+                    "run {}: {} (model {}, panel {})",
+                    k + 1,
+                    r.label,
+                    r.simulation.model,
+                    r.panel
+                ))
+                .column(format!("t_{}", k + 1), "s", r.simulation.t.clone())
+                .column(format!("{}_{}", self.state, k + 1), "", series[k].clone());
+        }
+        out.write_csv(&format!("{stem}.csv"), &t)?;
+        let mut order: Vec<&str> = Vec::new();
+        for r in &self.runs {
+            if !order.contains(&r.panel.as_str()) {
+                order.push(&r.panel);
+            }
+        }
+        let unit = |k: usize| {
+            let s = &self.runs[k].simulation;
+            let i = s
+                .state_names
+                .iter()
+                .position(|n| *n == self.state)
+                .expect("checked");
+            s.state_units.get(i).cloned().unwrap_or_default()
+        };
+        let panels: Vec<TimePanel<'_>> = order
+            .iter()
+            .map(|p| {
+                let ks: Vec<usize> = (0..self.runs.len())
+                    .filter(|&k| self.runs[k].panel == *p)
+                    .collect();
+                TimePanel {
+                    title: p.to_string(),
+                    time: &self.runs[ks[0]].simulation.t,
+                    time_axis: Axis::time(),
+                    y_axis: Axis::new(self.state.clone(), unit(ks[0])),
+                    signals: ks
+                        .iter()
+                        .map(|&k| Signal {
+                            name: self.runs[k].label.clone(),
+                            values: &series[k],
+                            kind: LineKind::Solid,
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        // panels with differing sample times cannot share one time vector per panel
+        for (p, name) in panels.iter().zip(&order) {
+            for k in (0..self.runs.len()).filter(|&k| self.runs[k].panel == *name) {
+                if self.runs[k].simulation.t.len() != p.time.len() {
+                    return Err(AnalysisError::BadOption {
+                        name: format!("run `{}`", self.runs[k].label),
+                        value: format!("{} samples", self.runs[k].simulation.t.len()),
+                        expected: format!(
+                            "the same sample times as the other runs of panel `{name}`"
+                        ),
+                    });
+                }
+            }
+        }
+        let style = PlotStyle {
+            columns,
+            ..PlotStyle::default()
+        };
+        for ext in ["png", "svg"] {
+            plot_time_history(
+                out.file_path(&format!("{stem}.{ext}"))?,
+                &format!("{}: comparison", self.state),
+                &panels,
+                &style,
+            )?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::simulate::{simulate, SimulateOptions};
+    use crate::session::ModelSpec;
+
+    /// The spun pendulum diverges at Ω = ω_n = sqrt(k/m): traced over k, the boundary in Ω is
+    /// sqrt(k/m) at every k; a tie m = k/100 keeps ω_n = 10 throughout.
+    #[test]
+    fn boundary_curve_traces_divergence_of_the_spun_pendulum() {
+        let mut spec = ModelSpec::new("sprung-pendulum");
+        spec.prescribe = vec![("theta".into(), "Omega*t".into())];
+        spec.set = vec![("Omega".into(), 1.0), ("g".into(), 0.0)];
+        let mut s = Session::load(&spec).unwrap();
+        let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
+        let p = s.params.clone();
+        let bc = BoundaryCurveSpec {
+            outer: ("k".into(), ParamRange::new(25.0, 400.0, 4)),
+            inner: ("Omega".into(), 0.0, 30.0),
+            ties: vec![],
+            references: vec![("omega_n".into(), "sqrt(k/m)".into())],
+            boundary: BoundaryOptions::default(),
+        };
+        let r = boundary_curve(
+            &mut s,
+            &x0,
+            &p,
+            StabilityKind::Modes,
+            &PointSettings::default(),
+            &bc,
+        )
+        .unwrap();
+        for (i, &k) in r.values.iter().enumerate() {
+            let wn = k.sqrt();
+            assert_eq!(r.crossings[i].len(), 1);
+            assert!((r.first_unstable[i].unwrap() - wn).abs() < 1e-7 * wn);
+            assert!((r.references[0].2[i] - wn).abs() < 1e-12 * wn);
+            assert!(!r.unstable_at_lo[i]);
+        }
+        // with the tie, ω_n = sqrt(k/m) = 10 at every k
+        let bc = BoundaryCurveSpec {
+            ties: vec![("m".into(), "k/100".into())],
+            ..bc
+        };
+        let mut s = Session::load(&spec).unwrap();
+        let r = boundary_curve(
+            &mut s,
+            &x0,
+            &p,
+            StabilityKind::Modes,
+            &PointSettings::default(),
+            &bc,
+        )
+        .unwrap();
+        for i in 0..r.values.len() {
+            assert!((r.first_unstable[i].unwrap() - 10.0).abs() < 1e-6);
+        }
+        assert_eq!(r.tied[0].0, "m");
+        assert!(r.table().rows() == 4 && r.crossings_table().rows() == 4);
+        // a tie on the inner parameter, or an unknown symbol, is an error
+        for ties in [
+            vec![("m".to_string(), "Omega/10".to_string())],
+            vec![("m".to_string(), "nosuch*2".to_string())],
+        ] {
+            let bad = BoundaryCurveSpec { ties, ..bc.clone() };
+            let mut s = Session::load(&spec).unwrap();
+            let e = boundary_curve(
+                &mut s,
+                &x0,
+                &p,
+                StabilityKind::Modes,
+                &PointSettings::default(),
+                &bad,
+            );
+            assert!(e.is_err());
+        }
+    }
+
+    /// Envelope growth of a damped oscillator (the pendulum without rotation, g = 0) is
+    /// −ζ ω_n; plotting two runs side by side writes the files.
+    #[test]
+    fn compare_runs_and_envelope_growth() {
+        let mut spec = ModelSpec::new("sprung-pendulum");
+        spec.prescribe = vec![("theta".into(), "0".into())];
+        spec.set = vec![("g".into(), 0.0), ("r0".into(), 0.0), ("zeta".into(), 0.05)];
+        let s = Session::load(&spec).unwrap();
+        let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
+        let sim = simulate(&s, &x0, &s.params, &SimulateOptions::until(20.0)).unwrap();
+        let runs = vec![
+            CompareRun {
+                label: "a".into(),
+                panel: "left".into(),
+                simulation: sim.clone(),
+            },
+            CompareRun {
+                label: "b".into(),
+                panel: "right".into(),
+                simulation: sim,
+            },
+        ];
+        let c = compare("r", runs).unwrap();
+        let g = c.envelope_growth();
+        // −ζ ω_n = −0.5 1/s; the envelope estimate from peaks is within a few per cent
+        assert!((g[0] + 0.5).abs() < 0.05, "{g:?}");
+        assert!(compare("nope", c.runs.clone()).is_err());
+        let dir = crate::plot::test_util::temp_dir("compare");
+        let out = OutputDir::create(&dir, true).unwrap();
+        c.write(&out, "cmp", 2).unwrap();
+        let fin = out.finish().unwrap();
+        assert!(fin.join("cmp.png").exists() && fin.join("cmp.csv").exists());
+        crate::plot::test_util::cleanup(&dir);
+    }
+}
