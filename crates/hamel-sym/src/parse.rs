@@ -311,6 +311,10 @@ fn describe(t: Tok<'_>) -> String {
 /// The exact value of a decimal literal (`12`, `0.25`, `1e-3`), or `None` when it does not fit
 /// an `i128` rational.
 fn exact_decimal(text: &str) -> Option<Number> {
+    // fast path: a plain integer (no allocation)
+    if text.len() <= 38 && text.bytes().all(|b| b.is_ascii_digit()) {
+        return text.parse::<i128>().ok().map(Number::int);
+    }
     let (mant, exp) = match text.find(['e', 'E']) {
         Some(i) => (&text[..i], &text[i + 1..]),
         None => (text, "0"),

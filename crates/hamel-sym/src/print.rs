@@ -17,7 +17,7 @@
 //! Symbol names that are not parser names (built through the API with spaces, say) print as
 //! they are and do not read back.
 
-use crate::expr::{Context, ExprId, Func, FxMap, Node};
+use crate::expr::{Context, ExprId, Func, Node};
 use crate::number::Number;
 use std::fmt;
 
@@ -125,21 +125,56 @@ struct Parts {
     den: Vec<ExprId>,
 }
 
+/// Per-node values for the nodes of one walk, indexed densely (no hashing).
+struct Dense<'a, T> {
+    /// Position of each arena node in the walk's order (`u32::MAX` when not reached).
+    pos: &'a [u32],
+    vals: Vec<Option<T>>,
+}
+
+impl<'a, T> Dense<'a, T> {
+    fn new(pos: &'a [u32], n: usize) -> Self {
+        let mut vals = Vec::with_capacity(n);
+        vals.resize_with(n, || None);
+        Dense { pos, vals }
+    }
+    fn insert(&mut self, e: ExprId, v: T) {
+        self.vals[self.pos[e.index()] as usize] = Some(v);
+    }
+    fn remove(&mut self, e: &ExprId) {
+        self.vals[self.pos[e.index()] as usize] = None;
+    }
+}
+
+impl<T> std::ops::Index<&ExprId> for Dense<'_, T> {
+    type Output = T;
+    fn index(&self, e: &ExprId) -> &T {
+        self.vals[self.pos[e.index()] as usize]
+            .as_ref()
+            .expect("children are printed before their parents")
+    }
+}
+
 fn walk(ctx: &Context, root: ExprId, latex: bool) -> String {
     let order = ctx.topo_order(&[root]);
+    let mut pos = vec![u32::MAX; ctx.len()];
+    for (i, e) in order.iter().enumerate() {
+        pos[e.index()] = i as u32;
+    }
     // parent references, to free pieces once their last parent is printed
-    let mut refs: FxMap<ExprId, u32> = FxMap::default();
+    let mut refs = vec![0u32; order.len()];
     let mut kids = Vec::new();
     for &e in &order {
         kids.clear();
         ctx.push_children(e, &mut kids);
         for &k in &kids {
-            *refs.entry(k).or_insert(0) += 1;
+            refs[pos[k.index()] as usize] += 1;
         }
     }
-    let mut degree: FxMap<ExprId, f64> = FxMap::default();
-    let mut text: FxMap<ExprId, Piece> = FxMap::default();
-    let mut tex: FxMap<ExprId, Piece> = FxMap::default();
+    let n = order.len();
+    let mut degree: Dense<'_, f64> = Dense::new(&pos, n);
+    let mut text: Dense<'_, Piece> = Dense::new(&pos, n);
+    let mut tex: Dense<'_, Piece> = Dense::new(&pos, if latex { n } else { 0 });
     for &e in &order {
         let d = node_degree(ctx, e, &degree);
         degree.insert(e, d);
@@ -152,11 +187,13 @@ fn walk(ctx: &Context, root: ExprId, latex: bool) -> String {
         kids.clear();
         ctx.push_children(e, &mut kids);
         for &k in &kids {
-            let r = refs.get_mut(&k).expect("counted");
+            let r = &mut refs[pos[k.index()] as usize];
             *r -= 1;
             if *r == 0 {
                 text.remove(&k);
-                tex.remove(&k);
+                if latex {
+                    tex.remove(&k);
+                }
             }
         }
     }
@@ -165,7 +202,7 @@ fn walk(ctx: &Context, root: ExprId, latex: bool) -> String {
 }
 
 /// Polynomial degree used to order sum terms (symbols count 1, functions 0).
-fn node_degree(ctx: &Context, e: ExprId, deg: &FxMap<ExprId, f64>) -> f64 {
+fn node_degree(ctx: &Context, e: ExprId, deg: &Dense<'_, f64>) -> f64 {
     match ctx.node(e) {
         Node::Num(_) | Node::Undefined | Node::Func(..) => 0.0,
         Node::Sym(_) => 1.0,
@@ -202,7 +239,7 @@ fn factor_class(ctx: &Context, f: ExprId) -> u8 {
     }
 }
 
-fn product_parts(ctx: &Context, e: ExprId, text: &FxMap<ExprId, Piece>) -> Parts {
+fn product_parts(ctx: &Context, e: ExprId, text: &Dense<'_, Piece>) -> Parts {
     let factors: Vec<ExprId> = match ctx.node(e) {
         Node::Mul(fs) => fs.to_vec(),
         _ => vec![e],
@@ -234,19 +271,30 @@ fn product_parts(ctx: &Context, e: ExprId, text: &FxMap<ExprId, Piece>) -> Parts
 fn sum_order(
     ctx: &Context,
     e: ExprId,
-    text: &FxMap<ExprId, Piece>,
-    degree: &FxMap<ExprId, f64>,
+    text: &Dense<'_, Piece>,
+    degree: &Dense<'_, f64>,
 ) -> Vec<ExprId> {
-    let mut ts = ctx.terms(e);
-    ts.sort_by(|a, b| {
-        let na = ctx.as_number(*a).is_some();
-        let nb = ctx.as_number(*b).is_some();
-        na.cmp(&nb)
-            .then_with(|| degree[b].total_cmp(&degree[a]))
-            .then_with(|| text[a].neg.cmp(&text[b].neg))
-            .then_with(|| text[a].text.cmp(&text[b].text))
+    let ts = ctx.terms(e);
+    let mut keyed: Vec<(bool, f64, bool, &str, ExprId)> = ts
+        .iter()
+        .map(|&t| {
+            let p = &text[&t];
+            (
+                ctx.as_number(t).is_some(),
+                -degree[&t],
+                p.neg,
+                p.text.as_str(),
+                t,
+            )
+        })
+        .collect();
+    keyed.sort_by(|a, b| {
+        a.0.cmp(&b.0)
+            .then_with(|| a.1.total_cmp(&b.1))
+            .then_with(|| a.2.cmp(&b.2))
+            .then_with(|| a.3.cmp(b.3))
     });
-    ts
+    keyed.into_iter().map(|k| k.4).collect()
 }
 
 // ----- text ----------------------------------------------------------------------------------
@@ -310,7 +358,7 @@ fn text_pow(base: &Piece, mag: &Piece, val: Option<Number>) -> Piece {
 fn exponent_magnitude(
     ctx: &Context,
     x: ExprId,
-    pieces: &FxMap<ExprId, Piece>,
+    pieces: &Dense<'_, Piece>,
     latex: bool,
 ) -> (Piece, Option<Number>) {
     match ctx.as_number(x) {
@@ -334,7 +382,7 @@ fn exponent_magnitude(
     }
 }
 
-fn text_product(ctx: &Context, parts: &Parts, text: &FxMap<ExprId, Piece>) -> Piece {
+fn text_product(ctx: &Context, parts: &Parts, text: &Dense<'_, Piece>) -> Piece {
     let mut neg = false;
     let mut num: Vec<String> = Vec::new();
     let mut den: Vec<String> = Vec::new();
@@ -400,12 +448,7 @@ fn text_product(ctx: &Context, parts: &Parts, text: &FxMap<ExprId, Piece>) -> Pi
     Piece::new(text, neg, prec)
 }
 
-fn text_piece(
-    ctx: &Context,
-    e: ExprId,
-    text: &FxMap<ExprId, Piece>,
-    degree: &FxMap<ExprId, f64>,
-) -> Piece {
+fn text_piece(ctx: &Context, e: ExprId, text: &Dense<'_, Piece>, degree: &Dense<'_, f64>) -> Piece {
     match ctx.node(e) {
         Node::Num(n) => text_number(*n),
         Node::Sym(s) => Piece::new(ctx.symbol_name(*s).to_string(), false, Prec::Atom),
@@ -647,9 +690,9 @@ fn latex_join(fs: &[String]) -> String {
 fn latex_piece(
     ctx: &Context,
     e: ExprId,
-    text: &FxMap<ExprId, Piece>,
-    tex: &FxMap<ExprId, Piece>,
-    degree: &FxMap<ExprId, f64>,
+    text: &Dense<'_, Piece>,
+    tex: &Dense<'_, Piece>,
+    degree: &Dense<'_, f64>,
 ) -> Piece {
     match ctx.node(e) {
         Node::Num(n) => latex_number(*n),
@@ -711,7 +754,7 @@ fn latex_piece(
     }
 }
 
-fn latex_product(parts: &Parts, tex: &FxMap<ExprId, Piece>) -> Piece {
+fn latex_product(parts: &Parts, tex: &Dense<'_, Piece>) -> Piece {
     let neg;
     let mut num: Vec<String> = Vec::new();
     let mut den: Vec<String> = Vec::new();
