@@ -59,19 +59,35 @@ fn text_with_prescribed_spin_shows_the_effective_stiffness_and_the_torque() {
         "whittaker",
     ]);
     assert!(ok, "{err}");
-    assert!(out.contains("(-Omega^2*m + k)") || out.contains("k - m*Omega^2"), "{out}");
+    assert!(
+        out.contains("(-Omega^2*m + k)") || out.contains("k - m*Omega^2"),
+        "{out}"
+    );
     assert!(out.contains("Q_theta = "), "{out}");
     assert!(out.contains("K:"), "{out}");
 }
 
 #[test]
 fn latex_and_rust_formats() {
-    let (ok, out, err) = hamel(&["derive", "double-pendulum", "--format", "latex", "--method", "olsen"]);
+    let (ok, out, err) = hamel(&[
+        "derive",
+        "double-pendulum",
+        "--format",
+        "latex",
+        "--method",
+        "olsen",
+    ]);
     assert!(ok, "{err}");
-    assert!(out.starts_with("\\begin{aligned}") && out.trim_end().ends_with("\\end{aligned}"), "{out}");
+    assert!(
+        out.starts_with("\\begin{aligned}") && out.trim_end().ends_with("\\end{aligned}"),
+        "{out}"
+    );
     let (ok, out, err) = hamel(&["derive", "spring-chain", "--format", "rust"]);
     assert!(ok, "{err}");
-    assert!(out.contains("pub fn mass_matrix_and_forcing(inp: &[f64;"), "{out}");
+    assert!(
+        out.contains("pub fn mass_matrix_and_forcing(inp: &[f64;"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -84,7 +100,14 @@ fn a_model_file_and_set_values() {
         "name = \"osc\"\ncoordinates = [\"x\"]\nkinetic = \"m*x'^2/2\"\npotential = \"k*x^2/2\"\n[parameters]\nm = { value = 1.0 }\nk = { value = 4.0 }\n",
     )
     .unwrap();
-    let (ok, out, err) = hamel(&["derive", path.to_str().unwrap(), "--set", "k=9", "--format", "json"]);
+    let (ok, out, err) = hamel(&[
+        "derive",
+        path.to_str().unwrap(),
+        "--set",
+        "k=9",
+        "--format",
+        "json",
+    ]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert_eq!(v["parameters"]["k"]["value"], 9.0);
@@ -111,7 +134,12 @@ fn errors_are_clear_and_exit_nonzero() {
 fn models_lists_parameters_units_docs_and_sources() {
     let (ok, out, err) = hamel(&["models"]);
     assert!(ok, "{err}");
-    for name in ["sprung-pendulum", "double-pendulum", "spring-chain", "rotating-particle"] {
+    for name in [
+        "sprung-pendulum",
+        "double-pendulum",
+        "spring-chain",
+        "rotating-particle",
+    ] {
         assert!(out.contains(name), "{out}");
     }
     assert!(out.contains("m = 1 kg  bob mass"), "{out}");

@@ -13,15 +13,26 @@ use std::time::Instant;
 
 const RUNS: usize = 5;
 
-/// (N, SymPy median wall s, SymPy ops after cse) from BASELINE.md §1.
-const SYMPY: [(usize, f64, usize); 4] = [
-    (1, 47.7, 8894),
-    (2, 61.1, 12080),
-    (4, 115.0, 18112),
-    (8, 269.0, 29562),
+/// (N, SymPy median wall s, SymPy median CPU s, SymPy ops after cse) from BASELINE.md §1.
+const SYMPY: [(usize, f64, f64, usize); 4] = [
+    (1, 47.7, 47.7, 8894),
+    (2, 61.1, 61.1, 12080),
+    (4, 115.0, 101.0, 18112),
+    (8, 269.0, 268.0, 29562),
 ];
 
+/// CPU time of this thread, s (Linux `schedstat`; falls back to 0 elsewhere). Reported beside
+/// wall time because the benchmark machine is shared (the load average often exceeds the
+/// core count, which inflates wall time but not CPU time).
+fn cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(0.0, |ns| ns * 1e-9)
+}
+
 struct Timing {
+    cpu: f64,
     parse: f64,
     derive: f64,
     compile: f64,
@@ -30,6 +41,7 @@ struct Timing {
 }
 
 fn run(src: &str, origin: &str) -> Timing {
+    let c0 = cpu_s();
     let t0 = Instant::now();
     let mut ctx = Context::new();
     let model = Model::from_toml(src, origin).expect("model parses");
@@ -47,7 +59,9 @@ fn run(src: &str, origin: &str) -> Timing {
     outputs.extend(&eom.forcing);
     let tape = Tape::compile(&ctx, &inputs, &outputs).expect("compiles");
     let t3 = Instant::now();
+    let cpu = cpu_s() - c0;
     Timing {
+        cpu,
         parse: (t1 - t0).as_secs_f64(),
         derive: (t2 - t1).as_secs_f64(),
         compile: (t3 - t2).as_secs_f64(),
@@ -65,26 +79,32 @@ fn main() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/data");
     println!("derive flex-N by Lagrange (hamel, median of {RUNS}) beside SymPy LagrangesMethod (BASELINE.md §1)");
     println!(
-        "| N | dof | parse+build ms | derive ms | compile ms | total ms | SymPy s | speed-up | DAG nodes | tape ops (after CSE) | SymPy ops after cse | ops ratio |"
+        "| N | dof | parse+build ms | derive ms | compile ms | total wall ms | total CPU ms | SymPy wall / CPU s | speed-up (CPU) | DAG nodes | tape ops (after CSE) | SymPy ops after cse | SymPy / hamel ops |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for (n, sympy_s, sympy_ops) in SYMPY {
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (n, sympy_s, sympy_cpu, sympy_ops) in SYMPY {
         let path = format!("{dir}/flex-{n}.toml");
         let src = std::fs::read_to_string(&path).expect("bench data present");
         let runs: Vec<Timing> = (0..RUNS).map(|_| run(&src, &path)).collect();
         let parse = median(runs.iter().map(|r| r.parse).collect());
         let der = median(runs.iter().map(|r| r.derive).collect());
         let comp = median(runs.iter().map(|r| r.compile).collect());
-        let total = median(runs.iter().map(|r| r.parse + r.derive + r.compile).collect());
+        let total = median(
+            runs.iter()
+                .map(|r| r.parse + r.derive + r.compile)
+                .collect(),
+        );
+        let cpu = median(runs.iter().map(|r| r.cpu).collect());
         let ops = runs[0].ops;
         println!(
-            "| {n} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {sympy_s} | {:.0}x | {} | {ops} | {sympy_ops} | {:.1}x smaller |",
+            "| {n} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {sympy_s} / {sympy_cpu} | {:.0}x | {} | {ops} | {sympy_ops} | {:.2} |",
             6 + n,
             parse * 1e3,
             der * 1e3,
             comp * 1e3,
             total * 1e3,
-            sympy_s / total,
+            cpu * 1e3,
+            sympy_cpu / cpu.max(1e-9),
             runs[0].dag,
             sympy_ops as f64 / ops as f64
         );

@@ -28,10 +28,6 @@ pub const BUILTINS: &[Builtin] = &[
         toml: include_str!("../models/rotating-particle.toml"),
     },
     Builtin {
-        name: "mathieu",
-        toml: include_str!("../models/mathieu.toml"),
-    },
-    Builtin {
         name: "rigid-aircraft",
         toml: include_str!("../models/rigid-aircraft.toml"),
     },
@@ -59,7 +55,11 @@ pub fn load(name_or_path: &str) -> Result<Model, MechError> {
                 key: "(model)".into(),
                 message: format!(
                     "no built-in model of that name and no such file (built-in: {})",
-                    BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
+                    BUILTINS
+                        .iter()
+                        .map(|b| b.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             }],
         }));

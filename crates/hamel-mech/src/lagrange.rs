@@ -14,7 +14,9 @@
 //! (scleronomic and rheonomic alike). Every partial derivative goes through one memoised cache,
 //! so the shared subexpressions of `T` are differentiated once per variable.
 
-use crate::matrix_util::Partials;
+#![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
+
+use crate::matrix_util::{directional, group_by_state, Partials};
 use crate::model::{MechError, System};
 use hamel_sym::{Context, ExprId};
 
@@ -45,11 +47,24 @@ pub fn lagrange(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechEr
     let mut diff = Partials::new();
     let n = sys.coordinates.len();
     let t = ctx.time();
+    // Group the energies by their state-dependent factors first (exact): the parameter
+    // combinations become shared nodes, and everything downstream is smaller.
+    let kinetic = group_by_state(ctx, sys.kinetic, &mut diff);
     let applied = applied(ctx, sys, &mut diff);
+    let mut dirs: Vec<(ExprId, ExprId)> = sys
+        .coordinates
+        .iter()
+        .copied()
+        .zip(sys.rates.iter().copied())
+        .collect();
+    dirs.push((t, Context::ONE));
     let mut mass = vec![vec![Context::ZERO; n]; n];
     let mut forcing = Vec::with_capacity(n);
     let momenta: Vec<ExprId> = (0..n)
-        .map(|j| diff.d(ctx, sys.kinetic, sys.rates[j]))
+        .map(|j| {
+            let p = diff.d(ctx, kinetic, sys.rates[j]);
+            group_by_state(ctx, p, &mut diff)
+        })
         .collect();
     for j in 0..n {
         let p = momenta[j];
@@ -61,17 +76,12 @@ pub fn lagrange(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechEr
                 diff.d(ctx, p, sys.rates[k])
             };
         }
-        let mut terms = vec![applied[j], diff.d(ctx, sys.kinetic, sys.coordinates[j])];
-        for k in 0..n {
-            let dp = diff.d(ctx, p, sys.coordinates[k]);
-            if !ctx.is_zero(dp) {
-                let m = ctx.mul(dp, sys.rates[k]);
-                terms.push(ctx.neg(m));
-            }
-        }
-        let dpt = diff.d(ctx, p, t);
-        terms.push(ctx.neg(dpt));
-        forcing.push(ctx.add_many(terms));
+        // Σ_k ∂p_j/∂q_k q'_k + ∂p_j/∂t in one pass.
+        let dp = directional(ctx, p, &dirs);
+        let dt_q = diff.d(ctx, kinetic, sys.coordinates[j]);
+        let e = ctx.add(applied[j], dt_q);
+        let e = ctx.sub(e, dp);
+        forcing.push(e);
     }
     Ok(FullEquations { mass, forcing })
 }

@@ -13,6 +13,8 @@
 //! geometric and centrifugal ones; every entry is simplified with its constant coefficients
 //! grouped, so effective stiffnesses print as `k - m*Omega^2`.
 
+#![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
+
 use crate::eom::EquationsOfMotion;
 use crate::matrix_util::{subs_all, Partials};
 use crate::model::MechError;

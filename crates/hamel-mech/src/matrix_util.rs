@@ -5,6 +5,8 @@
 //! `∂p/∂q'`, `∂p/∂q`, Whittaker's `∂m_ij/∂q_k`, Olsen's `∂²R/∂q_j∂q_k` all differentiate shared
 //! subexpressions many times; [`Partials`] differentiates each `(node, variable)` pair once.
 
+#![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
+
 use hamel_sym::expr::FxMap;
 use hamel_sym::{Context, ExprId, Func, Node, Number, SymbolId};
 
@@ -13,6 +15,10 @@ use hamel_sym::{Context, ExprId, Func, Node, Number, SymbolId};
 #[derive(Default)]
 pub struct Partials {
     memo: FxMap<(ExprId, ExprId), ExprId>,
+    /// Per node: a bit mask of the time-dependent symbols it contains (so subtrees without
+    /// the variable are skipped); `u64::MAX` when more than 63 such symbols exist.
+    masks: FxMap<ExprId, u64>,
+    bits: FxMap<SymbolId, u64>,
 }
 
 impl Partials {
@@ -20,10 +26,68 @@ impl Partials {
         Partials::default()
     }
 
+    fn bit(&mut self, ctx: &Context, s: SymbolId) -> u64 {
+        if !ctx.is_time_dependent(s) {
+            return 0;
+        }
+        let n = self.bits.len();
+        *self
+            .bits
+            .entry(s)
+            .or_insert(if n < 63 { 1u64 << n } else { u64::MAX })
+    }
+
+    /// The mask of the time-dependent symbols in `e` (memoised, iterative).
+    pub fn mask(&mut self, ctx: &Context, e: ExprId) -> u64 {
+        if let Some(&m) = self.masks.get(&e) {
+            return m;
+        }
+        let mut stack = vec![(e, false)];
+        let mut kids = Vec::new();
+        while let Some((x, expanded)) = stack.pop() {
+            if self.masks.contains_key(&x) {
+                continue;
+            }
+            match ctx.node(x) {
+                Node::Num(_) | Node::Undefined => {
+                    self.masks.insert(x, 0);
+                    continue;
+                }
+                Node::Sym(s) => {
+                    let b = self.bit(ctx, *s);
+                    self.masks.insert(x, b);
+                    continue;
+                }
+                _ => {}
+            }
+            kids.clear();
+            ctx.push_children(x, &mut kids);
+            if expanded {
+                let m = kids.iter().fold(0u64, |m, k| m | self.masks[k]);
+                self.masks.insert(x, m);
+            } else {
+                stack.push((x, true));
+                for &k in kids.iter() {
+                    if !self.masks.contains_key(&k) {
+                        stack.push((k, false));
+                    }
+                }
+            }
+        }
+        self.masks[&e]
+    }
+
     /// `∂e/∂wrt`, `wrt` a symbol.
     pub fn d(&mut self, ctx: &mut Context, e: ExprId, wrt: ExprId) -> ExprId {
         if let Some(&r) = self.memo.get(&(e, wrt)) {
             return r;
+        }
+        let wbit = match ctx.symbol_id(wrt) {
+            Some(s) => self.bit(ctx, s),
+            None => 0,
+        };
+        if wbit != u64::MAX && self.mask(ctx, e) & wbit == 0 {
+            return Context::ZERO;
         }
         // Iterative post-order to survive deep trees.
         let mut stack: Vec<(ExprId, bool)> = vec![(e, false)];
@@ -53,9 +117,14 @@ impl Partials {
                 kids.clear();
                 ctx.push_children(x, &mut kids);
                 for &k in kids.iter() {
-                    if !self.memo.contains_key(&(k, wrt)) {
-                        stack.push((k, false));
+                    if self.memo.contains_key(&(k, wrt)) {
+                        continue;
                     }
+                    if wbit != u64::MAX && self.mask(ctx, k) & wbit == 0 {
+                        self.memo.insert((k, wrt), Context::ZERO);
+                        continue;
+                    }
+                    stack.push((k, false));
                 }
                 continue;
             }
@@ -163,6 +232,132 @@ impl Partials {
     }
 }
 
+/// The directional derivative `Σ_k ∂e/∂v_k · w_k` along `dirs = [(v_k, w_k)]` (symbols `v_k`),
+/// in one memoised pass over `e`: with `v = (q, t)` and `w = (q', 1)` it is the part of
+/// `de/dt` that does not involve `q''`, computed without forming the `n` partials.
+pub fn directional(ctx: &mut Context, e: ExprId, dirs: &[(ExprId, ExprId)]) -> ExprId {
+    let table: FxMap<ExprId, ExprId> = dirs.iter().copied().collect();
+    let mut memo: FxMap<ExprId, ExprId> = FxMap::default();
+    let order = ctx.topo_order(&[e]);
+    for x in order {
+        let r = match ctx.node(x).clone() {
+            Node::Num(_) | Node::Undefined => Context::ZERO,
+            Node::Sym(_) => table.get(&x).copied().unwrap_or(Context::ZERO),
+            Node::Add(ts) => {
+                let ds: Vec<ExprId> = ts.iter().map(|c| memo[c]).collect();
+                ctx.add_many(ds)
+            }
+            Node::Mul(fs) => {
+                let mut terms = Vec::new();
+                for (i, &fi) in fs.iter().enumerate() {
+                    let di = memo[&fi];
+                    if ctx.is_zero(di) {
+                        continue;
+                    }
+                    let mut prod = Vec::with_capacity(fs.len());
+                    prod.push(di);
+                    prod.extend(
+                        fs.iter()
+                            .enumerate()
+                            .filter(|(j, _)| *j != i)
+                            .map(|(_, &f)| f),
+                    );
+                    terms.push(ctx.mul_many(prod));
+                }
+                ctx.add_many(terms)
+            }
+            Node::Pow(b, ex) => {
+                let db = memo[&b];
+                let de = memo[&ex];
+                if ctx.is_zero(de) {
+                    if ctx.is_zero(db) {
+                        Context::ZERO
+                    } else {
+                        let em1 = ctx.sub(ex, Context::ONE);
+                        let p = ctx.pow(b, em1);
+                        ctx.mul_many([ex, p, db])
+                    }
+                } else {
+                    let lnb = ctx.func(Func::Ln, b);
+                    let t1 = ctx.mul(de, lnb);
+                    let q = ctx.div(db, b);
+                    let t2 = ctx.mul(ex, q);
+                    let s = ctx.add(t1, t2);
+                    ctx.mul(x, s)
+                }
+            }
+            Node::Func(f, a) => {
+                let da = memo[&a];
+                if ctx.is_zero(da) {
+                    Context::ZERO
+                } else {
+                    let outer = match f {
+                        Func::Sin => ctx.cos(a),
+                        Func::Cos => {
+                            let s = ctx.sin(a);
+                            ctx.neg(s)
+                        }
+                        Func::Tan => {
+                            let t2 = ctx.powi(x, 2);
+                            ctx.add(Context::ONE, t2)
+                        }
+                        Func::Exp => x,
+                        Func::Ln => ctx.powi(a, -1),
+                        Func::Abs => ctx.func(Func::Sign, a),
+                        Func::Sign => Context::ZERO,
+                    };
+                    ctx.mul(outer, da)
+                }
+            }
+        };
+        memo.insert(x, r);
+    }
+    memo[&e]
+}
+
+/// Regroup a sum by its state-dependent factors: terms `c·s` with the same state part `s`
+/// (factors containing coordinates, rates or `t`) and constant parts `c` (numbers and
+/// parameters) become `(Σ c)·s`. Exact; makes the parameter combinations (mass moments,
+/// inertias) shared nodes, which the compiler evaluates once.
+pub fn group_by_state(ctx: &mut Context, e: ExprId, masks: &mut Partials) -> ExprId {
+    let Node::Add(ts) = ctx.node(e).clone() else {
+        return e;
+    };
+    let mut is_state = |ctx: &Context, f: ExprId| -> bool { masks.mask(ctx, f) != 0 };
+    let mut order: Vec<ExprId> = Vec::new();
+    let mut groups: FxMap<ExprId, Vec<ExprId>> = FxMap::default();
+    for &t in ts.iter() {
+        let fs = ctx.factors(t);
+        let mut c = Vec::new();
+        let mut st = Vec::new();
+        for f in fs {
+            if is_state(ctx, f) {
+                st.push(f);
+            } else {
+                c.push(f);
+            }
+        }
+        let key = ctx.mul_many(st);
+        let coeff = ctx.mul_many(c);
+        groups
+            .entry(key)
+            .or_insert_with(|| {
+                order.push(key);
+                Vec::new()
+            })
+            .push(coeff);
+    }
+    let terms: Vec<ExprId> = order
+        .into_iter()
+        .map(|k| {
+            let cs = groups.remove(&k).expect("group");
+            let c = ctx.add_many(cs);
+            ctx.mul(c, k)
+        })
+        .collect();
+    ctx.add_many(terms)
+}
+
 /// Replace symbols by expressions everywhere in `roots` (one simultaneous substitution).
 pub fn subs_all(ctx: &mut Context, roots: &[ExprId], map: &[(ExprId, ExprId)]) -> Vec<ExprId> {
     if map.is_empty() {
@@ -232,7 +427,7 @@ pub fn solve_dense(a: &[Vec<f64>], b: &[f64]) -> Result<Vec<f64>, usize> {
         let (piv, pv) = (col..n)
             .map(|r| (r, m[r][col].abs()))
             .fold((col, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
-        if !(pv > 1e-10 * scale) {
+        if pv.is_nan() || pv <= 1e-10 * scale {
             return Err(col);
         }
         m.swap(col, piv);
@@ -279,7 +474,6 @@ impl SplitMix {
     }
 }
 
-
 /// Numeric values of the symbols of a system at one random state: coordinates, rates,
 /// accelerations and `t` uniform in `[0.3, 1.3)`, parameters their value (or uniform in
 /// `[0.5, 1.5)` when they have none).
@@ -292,7 +486,11 @@ impl StateValues {
 }
 
 /// A random state for `sys` (see [`StateValues`]).
-pub fn random_state(ctx: &mut Context, sys: &crate::model::System, rng: &mut SplitMix) -> StateValues {
+pub fn random_state(
+    ctx: &mut Context,
+    sys: &crate::model::System,
+    rng: &mut SplitMix,
+) -> StateValues {
     let mut m: FxMap<SymbolId, f64> = FxMap::default();
     let t = ctx.symbol_id(ctx.time()).expect("t");
     m.insert(t, rng.uniform(0.3, 1.3));

@@ -704,7 +704,9 @@ impl Builder<'_> {
     }
 
     fn is_coordinate(&self, s: SymbolId) -> bool {
-        self.coords.iter().any(|&c| self.ctx.symbol_id(c) == Some(s))
+        self.coords
+            .iter()
+            .any(|&c| self.ctx.symbol_id(c) == Some(s))
     }
 
     fn is_parameter(&self, e: ExprId) -> bool {
@@ -1128,7 +1130,7 @@ impl Model {
                 sym_dims.push((b.ctx.symbol_id(b.coords[i]).expect("symbol"), d));
                 sym_dims.push((
                     b.ctx.symbol_id(rates[i]).expect("symbol"),
-                    d.map(|d| d.div(Dim::TIME)),
+                    d.map(|d| d.per(Dim::TIME)),
                 ));
             }
             for p in &b.params {

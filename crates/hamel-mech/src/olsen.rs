@@ -13,6 +13,8 @@
 //! `b_p = 2 Σ_j ∂²R_p/∂q_j∂t q'_j + ∂²R_p/∂t²` (zero when the positions do not depend on `t`
 //! explicitly). The masses are taken as constants.
 
+#![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
+
 use crate::lagrange::{applied, FullEquations};
 use crate::matrix_util::Partials;
 use crate::model::{MechError, System};
@@ -90,7 +92,11 @@ pub fn olsen(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechError
                     continue;
                 }
                 let mijk = ctx.add_many(parts);
-                let w = if j == k { Context::MINUS_ONE } else { ctx.int(-2) };
+                let w = if j == k {
+                    Context::MINUS_ONE
+                } else {
+                    ctx.int(-2)
+                };
                 terms.push(ctx.mul_many([w, mijk, u[j], u[k]]));
             }
         }

@@ -6,6 +6,8 @@
 //! prescribed rows become the generalised force each motion needs,
 //! `Q_p = Σ_j M_pj u_j' − f_p` (reported as a [`ConstraintForce`]).
 
+#![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
+
 use crate::eom::{ConstraintForce, EquationsOfMotion, Method};
 use crate::lagrange::{lagrange, FullEquations};
 use crate::matrix_util::{eval_many, random_state, solve_dense, subs_all, Partials, SplitMix};

@@ -25,11 +25,11 @@ impl Dim {
     /// m.
     pub const LENGTH: Dim = Dim([0.0, 1.0, 0.0]);
 
-    pub fn mul(self, o: Dim) -> Dim {
+    pub fn times(self, o: Dim) -> Dim {
         Dim([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
     }
-    pub fn div(self, o: Dim) -> Dim {
-        self.mul(o.powf(-1.0))
+    pub fn per(self, o: Dim) -> Dim {
+        self.times(o.powf(-1.0))
     }
     pub fn powf(self, p: f64) -> Dim {
         Dim([self.0[0] * p, self.0[1] * p, self.0[2] * p])
@@ -131,7 +131,7 @@ pub fn parse_unit(src: &str) -> Result<Dim, String> {
             .strip_prefix('(')
             .and_then(|x| x.strip_suffix(')'))
             .unwrap_or(den);
-        d = d.div(product(den, src)?);
+        d = d.per(product(den, src)?);
     }
     Ok(d)
 }
@@ -152,7 +152,7 @@ fn product(s: &str, src: &str) -> Result<Dim, String> {
                  combined with `*`, `^` and one `/`)"
             )
         })?;
-        d = d.mul(b.powf(p));
+        d = d.times(b.powf(p));
     }
     Ok(d)
 }
@@ -207,7 +207,7 @@ pub fn dimension_of(
                 let mut d = Some(Dim::NONE);
                 for f in fs.iter() {
                     d = match (d, dims[f]) {
-                        (Some(a), Some(b)) => Some(a.mul(b)),
+                        (Some(a), Some(b)) => Some(a.times(b)),
                         _ => None,
                     };
                 }
@@ -216,11 +216,7 @@ pub fn dimension_of(
             Node::Pow(b, ex) => {
                 if let Some(de) = dims[ex] {
                     if !de.same(Dim::NONE) {
-                        return Err(format!(
-                            "exponent `{}` has units {}",
-                            show(ctx, *ex),
-                            de
-                        ));
+                        return Err(format!("exponent `{}` has units {}", show(ctx, *ex), de));
                     }
                 }
                 match (dims[b], ctx.as_number(*ex)) {

@@ -19,6 +19,8 @@
 //!                    − Σ_j (∂a_i/∂q_j − ∂a_j/∂q_i) q'_j − ∂a_i/∂t + ∂T0/∂q_i.
 //! ```
 
+#![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
+
 use crate::lagrange::{applied, FullEquations};
 use crate::matrix_util::{subs_all, Partials};
 use crate::model::{MechError, System};
@@ -38,7 +40,11 @@ pub fn whittaker(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechE
     for i in 0..n {
         for j in i..n {
             let mij = diff.d(ctx, grad[i], u[j]);
-            if let Some(bad) = ctx.free_symbols(mij).into_iter().find(|s| rate_syms.contains(s)) {
+            if let Some(bad) = ctx
+                .free_symbols(mij)
+                .into_iter()
+                .find(|s| rate_syms.contains(s))
+            {
                 return Err(MechError::NotQuadratic {
                     model: sys.name.clone(),
                     rate: ctx.symbol_name(bad).to_string(),

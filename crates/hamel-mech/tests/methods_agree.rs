@@ -88,7 +88,12 @@ pub fn cases() -> Vec<Case> {
             &[("x1", "a*sin(W*t)")],
             &ALL3,
         ),
-        case("rotating-particle", builtin("rotating-particle"), &[], &ALL4),
+        case(
+            "rotating-particle",
+            builtin("rotating-particle"),
+            &[],
+            &ALL4,
+        ),
         case(
             "flex-1 (energies only: no masses for Olsen)",
             flex(1),
@@ -190,8 +195,12 @@ struct Outcome {
 
 fn run(case: &Case, method: Method, seed: u64) -> Outcome {
     let mut ctx = Context::new();
-    let sys: System = case.model.build(&mut ctx, &case.opts).unwrap_or_else(|e| panic!("{}: {e}", case.label));
-    let eom = derive(&mut ctx, &sys, method).unwrap_or_else(|e| panic!("{} by {}: {e}", case.label, method.name()));
+    let sys: System = case
+        .model
+        .build(&mut ctx, &case.opts)
+        .unwrap_or_else(|e| panic!("{}: {e}", case.label));
+    let eom = derive(&mut ctx, &sys, method)
+        .unwrap_or_else(|e| panic!("{} by {}: {e}", case.label, method.name()));
     let mut rng = SplitMix(seed);
     let state = random_state(&mut ctx, &sys, &mut rng);
     let mut v: HashMap<SymbolId, f64> = state.0.into_iter().collect();
@@ -217,8 +226,11 @@ fn close(a: &[f64], b: &[f64]) -> bool {
 fn every_method_agrees_with_every_other_on_every_model() {
     for case in cases() {
         for seed in [1u64, 2, 3] {
-            let results: Vec<(Method, Outcome)> =
-                case.methods.iter().map(|&m| (m, run(&case, m, seed))).collect();
+            let results: Vec<(Method, Outcome)> = case
+                .methods
+                .iter()
+                .map(|&m| (m, run(&case, m, seed)))
+                .collect();
             let (m0, r0) = &results[0];
             for (m, r) in &results[1..] {
                 assert!(
@@ -261,16 +273,34 @@ fn double_pendulum_matches_closed_form() {
         let mut v: HashMap<SymbolId, f64> = state.0.into_iter().collect();
         let (qdd, _) = coordinate_accelerations(&mut ctx, &eom, &mut v);
         let val = |ctx: &Context, n: &str| v[&ctx.symbol_id(ctx.lookup(n).unwrap()).unwrap()];
-        let (t1, t2, w1, w2) = (val(&ctx, "th1"), val(&ctx, "th2"), val(&ctx, "th1'"), val(&ctx, "th2'"));
-        let (m1, m2, l1, l2, g) = (val(&ctx, "m1"), val(&ctx, "m2"), val(&ctx, "l1"), val(&ctx, "l2"), val(&ctx, "g"));
+        let (t1, t2, w1, w2) = (
+            val(&ctx, "th1"),
+            val(&ctx, "th2"),
+            val(&ctx, "th1'"),
+            val(&ctx, "th2'"),
+        );
+        let (m1, m2, l1, l2, g) = (
+            val(&ctx, "m1"),
+            val(&ctx, "m2"),
+            val(&ctx, "l1"),
+            val(&ctx, "l2"),
+            val(&ctx, "g"),
+        );
         let d = t1 - t2;
         let den = 2.0 * m1 + m2 - m2 * (2.0 * d).cos();
         let a1 = (-g * (2.0 * m1 + m2) * t1.sin()
             - m2 * g * (t1 - 2.0 * t2).sin()
             - 2.0 * d.sin() * m2 * (w2 * w2 * l2 + w1 * w1 * l1 * d.cos()))
             / (l1 * den);
-        let a2 = 2.0 * d.sin() * (w1 * w1 * l1 * (m1 + m2) + g * (m1 + m2) * t1.cos() + w2 * w2 * l2 * m2 * d.cos())
+        let a2 = 2.0
+            * d.sin()
+            * (w1 * w1 * l1 * (m1 + m2) + g * (m1 + m2) * t1.cos() + w2 * w2 * l2 * m2 * d.cos())
             / (l2 * den);
-        assert!(close(&qdd, &[a1, a2]), "{}: {qdd:?} vs {:?}", method.name(), [a1, a2]);
+        assert!(
+            close(&qdd, &[a1, a2]),
+            "{}: {qdd:?} vs {:?}",
+            method.name(),
+            [a1, a2]
+        );
     }
 }

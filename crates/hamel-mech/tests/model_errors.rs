@@ -51,7 +51,10 @@ m = { value = 1.0 }
 k = { value = 2.0 }
 "#;
     let e = build_err(src);
-    assert!(e.contains("singular mass matrix") && e.contains("`y`"), "{e}");
+    assert!(
+        e.contains("singular mass matrix") && e.contains("`y`"),
+        "{e}"
+    );
     // numerically singular: T depends only on (x' + y')
     let src = r#"name = "dependent"
 coordinates = ["x", "y"]
@@ -60,7 +63,10 @@ kinetic = "m*(x' + y')^2/2"
 m = { value = 1.0 }
 "#;
     let e = build_err(src);
-    assert!(e.contains("singular mass matrix") && e.contains("`y`"), "{e}");
+    assert!(
+        e.contains("singular mass matrix") && e.contains("`y`"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -70,7 +76,10 @@ fn prescribing_an_unknown_coordinate_is_an_error() {
         ..Default::default()
     };
     let e = build_err_with(GOOD, &opts);
-    assert!(e.contains("cannot prescribe `phi`") && e.contains("coordinates: x"), "{e}");
+    assert!(
+        e.contains("cannot prescribe `phi`") && e.contains("coordinates: x"),
+        "{e}"
+    );
     let src = format!("{GOOD}[prescribed]\nz = \"t\"\n");
     let e = build_err(&src);
     assert!(e.contains("line 10") && e.contains("prescribed.z"), "{e}");
@@ -91,7 +100,10 @@ fn unknown_keys_are_all_listed() {
     let src = GOOD.replace("name = \"cart\"", "name = \"cart\"\nkinetik = \"x\"")
         + "[parameters.c]\nvalue = 1.0\nunits = \"N\"\n";
     let e = build_err(&src);
-    assert!(e.contains("unknown key `kinetik`") && e.contains("line 2"), "{e}");
+    assert!(
+        e.contains("unknown key `kinetik`") && e.contains("line 2"),
+        "{e}"
+    );
     assert!(e.contains("unknown key `units`"), "{e}");
     assert!(e.contains("2 problems"), "{e}");
 }
@@ -100,7 +112,10 @@ fn unknown_keys_are_all_listed() {
 fn bad_unit_is_an_error() {
     let src = GOOD.replace("\"N/m\"", "\"N/furlong\"");
     let e = build_err(&src);
-    assert!(e.contains("parameters.k") && e.contains("unknown unit `furlong`"), "{e}");
+    assert!(
+        e.contains("parameters.k") && e.contains("unknown unit `furlong`"),
+        "{e}"
+    );
     assert!(e.contains("line 8"), "{e}");
 }
 
@@ -109,20 +124,33 @@ fn inconsistent_units_name_the_term() {
     // k x (N) is not an energy
     let src = GOOD.replace("k*x^2/2", "k*x/2");
     let e = build_err(&src);
-    assert!(e.contains("`potential`") && e.contains("inconsistent units"), "{e}");
+    assert!(
+        e.contains("`potential`") && e.contains("inconsistent units"),
+        "{e}"
+    );
     // adding an energy and a momentum
     let src = GOOD.replace("m*x'^2/2", "m*x'^2/2 + m*x'");
     let e = build_err(&src);
-    assert!(e.contains("`kinetic`") && e.contains("different units"), "{e}");
+    assert!(
+        e.contains("`kinetic`") && e.contains("different units"),
+        "{e}"
+    );
     // a generalised force that is not a force on x (m)
     let src = format!("{GOOD}[generalized_forces]\nx = \"k\"\n");
     let e = build_err(&src);
-    assert!(e.contains("generalized_forces.x") && e.contains("inconsistent units"), "{e}");
+    assert!(
+        e.contains("generalized_forces.x") && e.contains("inconsistent units"),
+        "{e}"
+    );
 }
 
 #[test]
 fn missing_values_and_parse_errors() {
-    let src = GOOD.replace("k = { value = 2.0, unit = \"N/m\" }", "k = { unit = \"N/m\" }")
+    let src = GOOD
+        .replace(
+            "k = { value = 2.0, unit = \"N/m\" }",
+            "k = { unit = \"N/m\" }",
+        )
         .replace("m*x'^2/2", "m*x'^2/(2");
     let e = build_err(&src);
     assert!(e.contains("parameter `k` has no value"), "{e}");

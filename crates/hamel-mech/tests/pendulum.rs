@@ -8,7 +8,9 @@ use hamel_sym::{parse, Context, ExprId};
 const METHODS: [Method; 3] = [Method::Lagrange, Method::Whittaker, Method::Olsen];
 
 fn model() -> hamel_mech::Model {
-    hamel_mech::builtin::builtin("sprung-pendulum").unwrap().unwrap()
+    hamel_mech::builtin::builtin("sprung-pendulum")
+        .unwrap()
+        .unwrap()
 }
 
 fn p(ctx: &mut Context, s: &str) -> ExprId {
@@ -41,11 +43,24 @@ fn radial_equation_by_every_method() {
             &mut ctx,
             "m*r'' + 2*zeta*m*sqrt(k/m)*r' + k*(r - r0) - m*r*theta'^2 + m*g*sin(theta) - F_r",
         );
-        assert_same(&mut ctx, r, want, &format!("radial equation by {}", method.name()));
+        assert_same(
+            &mut ctx,
+            r,
+            want,
+            &format!("radial equation by {}", method.name()),
+        );
         // and the angular one: m r^2 θ'' + 2 m r r' θ' + m g r cos θ = 0
         let a = eom.residual(&mut ctx)[1];
-        let want = p(&mut ctx, "m*r^2*theta'' + 2*m*r*r'*theta' + m*g*r*cos(theta)");
-        assert_same(&mut ctx, a, want, &format!("angular equation by {}", method.name()));
+        let want = p(
+            &mut ctx,
+            "m*r^2*theta'' + 2*m*r*r'*theta' + m*g*r*cos(theta)",
+        );
+        assert_same(
+            &mut ctx,
+            a,
+            want,
+            &format!("angular equation by {}", method.name()),
+        );
     }
 }
 
@@ -58,7 +73,10 @@ fn constant_spin_lowers_the_radial_stiffness_to_k_minus_m_omega_squared() {
             ..Default::default()
         };
         let sys = model().build(&mut ctx, &opts).unwrap();
-        assert!(sys.parameter("Omega").is_some(), "Omega becomes a parameter");
+        assert!(
+            sys.parameter("Omega").is_some(),
+            "Omega becomes a parameter"
+        );
         let eom = derive(&mut ctx, &sys, method).unwrap();
         assert_eq!(eom.ndof(), 1, "theta has left the state");
         // Olsen §3.1: m r'' + c r' + (k - m Ω²) r = F_r + k r0 - m g sin(Ω t)
@@ -70,7 +88,12 @@ fn constant_spin_lowers_the_radial_stiffness_to_k_minus_m_omega_squared() {
         assert_same(&mut ctx, res, want, "radial equation, theta = Omega t");
         let lin = linearize(&mut ctx, &eom, &[]).unwrap();
         let k_eff = p(&mut ctx, "k - m*Omega^2");
-        assert_same(&mut ctx, lin.stiffness[0][0], k_eff, "linearised radial stiffness");
+        assert_same(
+            &mut ctx,
+            lin.stiffness[0][0],
+            k_eff,
+            "linearised radial stiffness",
+        );
         let c = p(&mut ctx, "2*zeta*m*sqrt(k/m)");
         assert_same(&mut ctx, lin.damping[0][0], c, "linearised radial damping");
         let m = p(&mut ctx, "m");
@@ -97,5 +120,10 @@ fn harmonic_rotation_gives_a_periodic_radial_stiffness() {
     let eom = derive(&mut ctx, &sys, Method::Lagrange).unwrap();
     let lin = linearize(&mut ctx, &eom, &[]).unwrap();
     let want = p(&mut ctx, "k - m*theta0^2*omega^2*cos(omega*t)^2");
-    assert_same(&mut ctx, lin.stiffness[0][0], want, "periodic radial stiffness");
+    assert_same(
+        &mut ctx,
+        lin.stiffness[0][0],
+        want,
+        "periodic radial stiffness",
+    );
 }
