@@ -56,7 +56,7 @@ pub enum QuasiError {
         why: &'static str,
     },
     /// The map `u = A q'` is singular.
-    #[error("the quasi-velocity map for ({}) is not invertible: det A is identically zero{}", names.join(", "), if block.len() < names.len() { format!(" (the rows of {} are dependent)", block.join(", ")) } else { String::new() })]
+    #[error("the quasi-velocity map for ({}) is not invertible: det A is identically zero{}", names.join(", "), if block.len() < names.len() { format!(" in the block of {}, whose definitions are linearly dependent", block.join(", ")) } else { String::new() })]
     Singular {
         names: Vec<String>,
         /// The quasi-velocities of the singular block.
