@@ -5,8 +5,11 @@
 //! `dt`), simplify T, differentiate (the momenta dT/dq', one output per speed), compile tapes
 //! of T and of dT/dq', generate Rust source. Then ns per evaluation of the tape, of the
 //! checked-in generated Rust (`generated/flex_kinetic.rs`) and of hand-written Rust, with
-//! ratios. Run: `cargo bench -p hamel-sym --bench kinetic_energy` (add `-- --quick` for fewer
-//! repetitions).
+//! ratios. Also Lagrange's M and f through one tape (operation count after CSE, to compare
+//! with SymPy's `count_ops` after `cse` in BASELINE.md).
+//!
+//! Run: `cargo bench -p hamel-sym --bench kinetic_energy` (add `-- --quick` for fewer
+//! repetitions, `-- --windows` for the tape's scheduling-window sweep instead).
 
 #[path = "support/flex_model.rs"]
 mod flex_model;
