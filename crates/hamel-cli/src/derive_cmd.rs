@@ -420,14 +420,19 @@ fn print_json(d: &Derived) -> String {
     Value::Object(obj).to_string()
 }
 
-fn print_rust(d: &Derived) -> Result<String, DeriveError> {
-    let ctx = &d.ctx;
+fn print_rust(d: &mut Derived) -> Result<String, DeriveError> {
     let mut inputs = d.eom.coordinates.clone();
     inputs.extend(&d.eom.speeds);
     inputs.extend(d.sys.parameters.iter().map(|p| p.symbol));
-    inputs.push(ctx.time());
+    inputs.push(d.ctx.time());
     let mut outputs: Vec<ExprId> = d.eom.mass_matrix.iter().flatten().copied().collect();
     outputs.extend(&d.eom.forcing);
+    // Horner form: fewer multiplications in the generated code.
+    let outputs: Vec<ExprId> = outputs
+        .iter()
+        .map(|&e| hamel_mech::matrix_util::horner(&mut d.ctx, e))
+        .collect();
+    let ctx = &d.ctx;
     let names: Vec<String> = inputs.iter().map(|&e| name(ctx, e)).collect();
     let n = d.eom.ndof();
     let src = hamel_sym::codegen::rust_source(ctx, "mass_matrix_and_forcing", &inputs, &outputs)
@@ -448,7 +453,7 @@ pub fn run(args: DeriveArgs) -> Result<(), Box<dyn Error>> {
     let out = match args.format.as_str() {
         "latex" => print_latex(&mut d),
         "json" => print_json(&d),
-        "rust" => print_rust(&d)?,
+        "rust" => print_rust(&mut d)?,
         _ => print_text(&mut d),
     };
     println!("{}", out.trim_end());

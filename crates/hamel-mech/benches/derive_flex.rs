@@ -37,6 +37,7 @@ struct Timing {
     derive: f64,
     compile: f64,
     ops: usize,
+    num_ops: usize,
     dag: usize,
 }
 
@@ -57,15 +58,40 @@ fn run(src: &str, origin: &str) -> Timing {
     inputs.push(ctx.time());
     let mut outputs: Vec<_> = eom.mass_matrix.iter().flatten().copied().collect();
     outputs.extend(&eom.forcing);
+    if std::env::var_os("HAMEL_NO_HORNER").is_none() {
+        outputs = outputs
+            .iter()
+            .map(|&e| hamel_mech::matrix_util::horner(&mut ctx, e))
+            .collect();
+    }
     let tape = Tape::compile(&ctx, &inputs, &outputs).expect("compiles");
     let t3 = Instant::now();
     let cpu = cpu_s() - c0;
+    // The same with the parameter values substituted (what a simulation with fixed
+    // parameters evaluates): the mass and inertia combinations fold into constants.
+    let values: Vec<(hamel_sym::ExprId, hamel_sym::ExprId)> = sys
+        .parameters
+        .iter()
+        .filter_map(|p| Some((p.symbol, ctx.float(p.value?))))
+        .collect();
+    let mut num_out = hamel_mech::matrix_util::subs_all(&mut ctx, &outputs, &values);
+    num_out = num_out
+        .iter()
+        .map(|&e| hamel_mech::matrix_util::horner(&mut ctx, e))
+        .collect();
+    let num_inputs: Vec<_> = inputs[..2 * eom.ndof()]
+        .iter()
+        .copied()
+        .chain([ctx.time()])
+        .collect();
+    let num_tape = Tape::compile(&ctx, &num_inputs, &num_out).expect("compiles");
     Timing {
         cpu,
         parse: (t1 - t0).as_secs_f64(),
         derive: (t2 - t1).as_secs_f64(),
         compile: (t3 - t2).as_secs_f64(),
         ops: tape.op_count(),
+        num_ops: num_tape.op_count(),
         dag: ctx.dag_size(&outputs),
     }
 }
@@ -79,9 +105,9 @@ fn main() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/data");
     println!("derive flex-N by Lagrange (hamel, median of {RUNS}) beside SymPy LagrangesMethod (BASELINE.md §1)");
     println!(
-        "| N | dof | parse+build ms | derive ms | compile ms | total wall ms | total CPU ms | SymPy wall / CPU s | speed-up (CPU) | DAG nodes | tape ops (after CSE) | SymPy ops after cse | SymPy / hamel ops |"
+        "| N | dof | parse+build ms | derive ms | compile ms | total wall ms | total CPU ms | SymPy wall / CPU s | speed-up (CPU) | DAG nodes | tape ops (after CSE) | SymPy ops after cse | SymPy / hamel ops | tape ops, parameters numeric |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (n, sympy_s, sympy_cpu, sympy_ops) in SYMPY {
         let path = format!("{dir}/flex-{n}.toml");
         let src = std::fs::read_to_string(&path).expect("bench data present");
@@ -97,7 +123,7 @@ fn main() {
         let cpu = median(runs.iter().map(|r| r.cpu).collect());
         let ops = runs[0].ops;
         println!(
-            "| {n} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {sympy_s} / {sympy_cpu} | {:.0}x | {} | {ops} | {sympy_ops} | {:.2} |",
+            "| {n} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {sympy_s} / {sympy_cpu} | {:.0}x | {} | {ops} | {sympy_ops} | {:.2} | {} |",
             6 + n,
             parse * 1e3,
             der * 1e3,
@@ -106,7 +132,8 @@ fn main() {
             cpu * 1e3,
             sympy_cpu / cpu.max(1e-9),
             runs[0].dag,
-            sympy_ops as f64 / ops as f64
+            sympy_ops as f64 / ops as f64,
+            runs[0].num_ops
         );
     }
 }

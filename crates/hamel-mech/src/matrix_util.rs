@@ -12,6 +12,7 @@ use hamel_sym::{Context, ExprId, Func, Node, Number, SymbolId};
 
 /// Memoised partial differentiation `∂e/∂x` with respect to symbols (coordinates, their
 /// derivatives and `t` are independent variables here; this is the partial, not `d/dt`).
+/// Declare every coordinate before using a cache: it remembers which nodes are constant.
 #[derive(Default)]
 pub struct Partials {
     memo: FxMap<(ExprId, ExprId), ExprId>,
@@ -358,6 +359,83 @@ pub fn group_by_state(ctx: &mut Context, e: ExprId, masks: &mut Partials) -> Exp
     ctx.add_many(terms)
 }
 
+/// Rewrite a sum of products in greedy multivariate Horner form for evaluation: the factor
+/// occurring in the most terms is pulled out (`a·x·y + b·x·z + c -> x·(a·y + b·z) + c`),
+/// recursively. Exact; fewer multiplications for the compiler. Not for display.
+pub fn horner(ctx: &mut Context, e: ExprId) -> ExprId {
+    let Node::Add(ts) = ctx.node(e).clone() else {
+        return e;
+    };
+    // each term as a list of (base, integer power) factors; the numeric coefficient stays
+    // a factor of its own
+    let mut terms: Vec<Vec<(ExprId, i64)>> = Vec::with_capacity(ts.len());
+    for &t in ts.iter() {
+        let mut fs = Vec::new();
+        for f in ctx.factors(t) {
+            let (b, x) = ctx.split_pow(f);
+            match ctx.as_number(x) {
+                Some(Number::Rational(k, 1)) if k > 0 && ctx.as_number(b).is_none() => {
+                    fs.push((b, k as i64))
+                }
+                _ => fs.push((f, 1)),
+            }
+        }
+        terms.push(fs);
+    }
+    horner_terms(ctx, terms)
+}
+
+fn horner_terms(ctx: &mut Context, terms: Vec<Vec<(ExprId, i64)>>) -> ExprId {
+    if terms.len() < 2 {
+        return terms
+            .into_iter()
+            .next()
+            .map_or(Context::ZERO, |t| build_term(ctx, &t));
+    }
+    let mut count: FxMap<ExprId, usize> = FxMap::default();
+    for t in &terms {
+        for &(b, _) in t {
+            if ctx.as_number(b).is_none() {
+                *count.entry(b).or_insert(0) += 1;
+            }
+        }
+    }
+    let best = count
+        .iter()
+        .filter(|(_, &c)| c >= 2)
+        .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+        .map(|(&b, _)| b);
+    let Some(x) = best else {
+        let parts: Vec<ExprId> = terms.iter().map(|t| build_term(ctx, t)).collect();
+        return ctx.add_many(parts);
+    };
+    let (mut with, mut without) = (Vec::new(), Vec::new());
+    for mut t in terms {
+        if let Some(i) = t.iter().position(|&(b, _)| b == x) {
+            if t[i].1 > 1 {
+                t[i].1 -= 1;
+            } else {
+                t.remove(i);
+            }
+            with.push(t);
+        } else {
+            without.push(t);
+        }
+    }
+    let inner = horner_terms(ctx, with);
+    let a = ctx.mul(x, inner);
+    if without.is_empty() {
+        return a;
+    }
+    let b = horner_terms(ctx, without);
+    ctx.add(a, b)
+}
+
+fn build_term(ctx: &mut Context, t: &[(ExprId, i64)]) -> ExprId {
+    let fs: Vec<ExprId> = t.iter().map(|&(b, k)| ctx.powi(b, k)).collect();
+    ctx.mul_many(fs)
+}
+
 /// Replace symbols by expressions everywhere in `roots` (one simultaneous substitution).
 pub fn subs_all(ctx: &mut Context, roots: &[ExprId], map: &[(ExprId, ExprId)]) -> Vec<ExprId> {
     if map.is_empty() {
@@ -540,6 +618,51 @@ mod tests {
         let h = 1e-6;
         let fd = (f(&c, e, 0.8 + h) - f(&c, e, 0.8 - h)) / (2.0 * h);
         assert!((f(&c, d, 0.8) - fd).abs() < 1e-7);
+    }
+
+    #[test]
+    fn horner_grouping_and_directional_derivative_are_exact() {
+        let mut c = Context::new();
+        c.coordinate("x");
+        c.coordinate("y");
+        let e = hamel_sym::parse(
+            &mut c,
+            "a*x^2*y*sin(x) + b*x*y^2 + 3*x*y + a*x^2*y + c*y + 2*b*x*y^2",
+        )
+        .unwrap();
+        let mut p = Partials::new();
+        let g = group_by_state(&mut c, e, &mut p);
+        let h = horner(&mut c, e);
+        let x = c.lookup("x").unwrap();
+        let xd = c.symbol("x'");
+        let y = c.lookup("y").unwrap();
+        let yd = c.symbol("y'");
+        let dir = directional(&mut c, e, &[(x, xd), (y, yd)]);
+        let dx = p.d(&mut c, e, x);
+        let dy = p.d(&mut c, e, y);
+        let a1 = c.mul(dx, xd);
+        let a2 = c.mul(dy, yd);
+        let chain = c.add(a1, a2);
+        let vals = |c: &Context, s: SymbolId| -> Option<f64> {
+            Some(match c.symbol_name(s) {
+                "x" => 0.7,
+                "y" => -1.3,
+                "a" => 1.1,
+                "b" => 0.4,
+                "c" => 2.5,
+                "x'" => 0.3,
+                "y'" => 0.9,
+                _ => return None,
+            })
+        };
+        let r = eval_many(&c, &[e, g, h, dir, chain], &|s| vals(&c, s)).unwrap();
+        for v in &r[1..3] {
+            assert!((v - r[0]).abs() < 1e-12 * r[0].abs().max(1.0));
+        }
+        assert!((r[3] - r[4]).abs() < 1e-12 * r[4].abs().max(1.0));
+        // grouping merged b*x*y^2 + 2*b*x*y^2 (already canonical) and a*x^2*y terms stay
+        // apart from the sin term; Horner pulls x and y out
+        assert!(c.dag_size(&[h]) <= c.dag_size(&[e]) + 4);
     }
 
     #[test]
