@@ -124,6 +124,10 @@ fn radau5_with_finite_difference_jacobian() {
     // (|h λ| <= ~3.3 for DOPRI5 means >= 6000 steps over 2 s).
     assert!(sol.stats.steps < 300, "{} steps", sol.stats.steps);
     assert!(sol.stats.jacobian_evals > 0);
+    // Jacobian and LU factors are reused across steps (Hairer's strategy), not redone per step.
+    let attempts = sol.stats.steps + sol.stats.rejected;
+    assert!(sol.stats.jacobian_evals < attempts / 2, "{:?}", sol.stats);
+    assert!(sol.stats.lu_decompositions < attempts, "{:?}", sol.stats);
 }
 
 #[test]

@@ -80,7 +80,12 @@ pub(crate) struct Radau5Stepper {
     e: [f64; 3],
     mu: f64,
     jac: Vec<f64>,
-    jac_fresh: bool,
+    /// A Jacobian is held (possibly from an earlier step).
+    jac_valid: bool,
+    /// The held Jacobian was evaluated at the current step's start.
+    jac_current: bool,
+    /// Step size of the held LU factors (NaN: none).
+    lu_h: f64,
     big: Vec<f64>,
     piv_big: Vec<usize>,
     small: Vec<f64>,
@@ -113,7 +118,9 @@ impl Radau5Stepper {
             ],
             mu: mu_real(),
             jac: vec![0.0; n * n],
-            jac_fresh: false,
+            jac_valid: false,
+            jac_current: false,
+            lu_h: f64::NAN,
             big: vec![0.0; 9 * n * n],
             piv_big: vec![0; 3 * n],
             small: vec![0.0; n * n],
@@ -164,36 +171,45 @@ impl Stepper for Radau5Stepper {
     ) -> Result<Attempt, OdeError> {
         let n = self.n;
         let m = 3 * n;
-        if !self.jac_fresh {
+        // Jacobian and LU reuse as in Hairer's radau5: the Jacobian is kept across steps while
+        // Newton converges fast, the factors while h is unchanged.
+        if !self.jac_valid {
             rhs.jacobian(t, x, f, &mut self.jac, &mut self.xw, &mut self.fw);
-            self.jac_fresh = true;
+            self.jac_valid = true;
+            self.jac_current = true;
+            self.lu_h = f64::NAN;
             if self.jac.iter().any(|v| !v.is_finite()) {
+                self.jac_valid = false;
                 return Ok(Attempt::Error(f64::INFINITY));
             }
         }
-        // Newton matrix I - h (A ⊗ J) and the error filter I - (h/mu) J.
-        for i in 0..3 {
-            for j in 0..3 {
-                let ha = h * self.a[i][j];
-                for r in 0..n {
-                    for s in 0..n {
-                        let d = if i == j && r == s { 1.0 } else { 0.0 };
-                        self.big[(i * n + r) * m + j * n + s] = d - ha * self.jac[r * n + s];
+        if self.lu_h != h {
+            // Newton matrix I - h (A ⊗ J) and the error filter I - (h/mu) J.
+            for i in 0..3 {
+                for j in 0..3 {
+                    let ha = h * self.a[i][j];
+                    for r in 0..n {
+                        for s in 0..n {
+                            let d = if i == j && r == s { 1.0 } else { 0.0 };
+                            self.big[(i * n + r) * m + j * n + s] = d - ha * self.jac[r * n + s];
+                        }
                     }
                 }
             }
-        }
-        for r in 0..n {
-            for s in 0..n {
-                let d = if r == s { 1.0 } else { 0.0 };
-                self.small[r * n + s] = d - h / self.mu * self.jac[r * n + s];
+            for r in 0..n {
+                for s in 0..n {
+                    let d = if r == s { 1.0 } else { 0.0 };
+                    self.small[r * n + s] = d - h / self.mu * self.jac[r * n + s];
+                }
             }
-        }
-        stats.lu_decompositions += 2;
-        if !lu_factor(&mut self.big, m, &mut self.piv_big)
-            || !lu_factor(&mut self.small, n, &mut self.piv_small)
-        {
-            return Ok(Attempt::Failed);
+            stats.lu_decompositions += 2;
+            if !lu_factor(&mut self.big, m, &mut self.piv_big)
+                || !lu_factor(&mut self.small, n, &mut self.piv_small)
+            {
+                self.lu_h = f64::NAN;
+                return Ok(Attempt::Failed);
+            }
+            self.lu_h = h;
         }
         // Starting guess: extrapolate the previous collocation polynomial.
         if self.have_prev {
@@ -252,6 +268,10 @@ impl Stepper for Radau5Stepper {
             dw_old = Some(dw);
         }
         if !converged {
+            if !self.jac_current {
+                // Retry with a Jacobian at the current point.
+                self.jac_valid = false;
+            }
             return Ok(Attempt::Failed);
         }
         for r in 0..n {
@@ -295,7 +315,11 @@ impl Stepper for Radau5Stepper {
         self.z_prev.copy_from_slice(&self.z);
         self.h_prev = h;
         self.have_prev = true;
-        self.jac_fresh = false;
+        self.jac_current = false;
+        if self.n_iter > 2 {
+            // Slow Newton convergence: evaluate a new Jacobian for the next step.
+            self.jac_valid = false;
+        }
     }
 
     fn prepare_dense<R: OdeRhs>(
@@ -324,10 +348,16 @@ impl Stepper for Radau5Stepper {
     fn factor(&self, err: f64) -> f64 {
         let safety =
             0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + self.n_iter) as f64;
-        if err == 0.0 {
+        let fac = if err == 0.0 {
             10.0
         } else {
             (safety * err.powf(-0.25)).clamp(0.2, 10.0)
+        };
+        // Keep h (and so the LU factors) when the proposed growth is small (Hairer's radau5).
+        if err <= 1.0 && (1.0..=1.2).contains(&fac) {
+            1.0
+        } else {
+            fac
         }
     }
 
