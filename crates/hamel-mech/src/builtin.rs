@@ -28,6 +28,10 @@ pub const BUILTINS: &[Builtin] = &[
         toml: include_str!("../models/rotating-particle.toml"),
     },
     Builtin {
+        name: "mathieu",
+        toml: include_str!("../models/mathieu.toml"),
+    },
+    Builtin {
         name: "rigid-aircraft",
         toml: include_str!("../models/rigid-aircraft.toml"),
     },
