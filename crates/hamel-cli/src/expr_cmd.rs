@@ -37,37 +37,43 @@ struct Common {
 enum Op {
     /// Simplify EXPR.
     Simplify {
-        /// The expression.
+        /// The expression (may start with '-').
+        #[arg(allow_hyphen_values = true)]
         expr: String,
         #[command(flatten)]
         common: Common,
     },
     /// Partial derivative of EXPR with respect to WRT (a symbol such as `theta` or `theta'`).
     Diff {
-        /// The expression.
+        /// The expression (may start with '-').
+        #[arg(allow_hyphen_values = true)]
         expr: String,
         /// The variable.
+        #[arg(allow_hyphen_values = true)]
         wrt: String,
         #[command(flatten)]
         common: Common,
     },
     /// Total time derivative of EXPR (coordinates x -> x', x' -> x'').
     Dt {
-        /// The expression.
+        /// The expression (may start with '-').
+        #[arg(allow_hyphen_values = true)]
         expr: String,
         #[command(flatten)]
         common: Common,
     },
     /// Print EXPR as LaTeX.
     Latex {
-        /// The expression.
+        /// The expression (may start with '-').
+        #[arg(allow_hyphen_values = true)]
         expr: String,
         #[command(flatten)]
         common: Common,
     },
     /// Evaluate EXPR to a number (every symbol needs a value).
     Eval {
-        /// The expression.
+        /// The expression (may start with '-').
+        #[arg(allow_hyphen_values = true)]
         expr: String,
         #[command(flatten)]
         common: Common,

@@ -174,3 +174,13 @@ fn errors_name_the_column_or_symbol() {
     let o = hamel(&["expr", "frobnicate", "x"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn expressions_may_start_with_a_minus_sign() {
+    assert_eq!(ok(&["expr", "simplify", "-x^2 + x^2 - y"]), "-y");
+    assert_eq!(ok(&["expr", "diff", "-x^2", "x"]), "-2*x");
+    let v: f64 = ok(&["expr", "eval", "-m*g", "--set", "m=2", "--set", "g=9.81"])
+        .parse()
+        .unwrap();
+    assert_eq!(v, -19.62);
+}
