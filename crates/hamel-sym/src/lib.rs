@@ -8,6 +8,7 @@ pub mod compile;
 pub mod diff;
 pub mod eval;
 pub mod expr;
+pub mod horner;
 pub mod number;
 pub mod parse;
 pub mod print;

@@ -161,6 +161,9 @@ impl CompiledSystem {
         }
         outputs.extend_from_slice(&eom.forcing);
         outputs.extend_from_slice(&eom.kinematics);
+        // expanded polynomials (kinetic energies in inertial coordinates) compile to far fewer
+        // operations once their common factors are pulled out
+        let outputs = ctx.horner_many(&outputs);
         let rhs = Tape::compile(ctx, &inputs, &outputs).map_err(err)?;
 
         let jac = if jacobian {
@@ -189,6 +192,7 @@ impl CompiledSystem {
                 }
             }
             let linear = ctx.topo_order(&jout).iter().all(|e| !state.contains(e));
+            let jout = ctx.horner_many(&jout);
             Some((Tape::compile(ctx, &inputs, &jout).map_err(err)?, linear))
         } else {
             None
