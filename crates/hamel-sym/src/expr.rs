@@ -575,9 +575,12 @@ impl Context {
 
     /// Canonical sum of any number of terms.
     pub fn add_many(&mut self, terms: impl IntoIterator<Item = ExprId>) -> ExprId {
+        /// Below this many distinct terms a linear scan beats hashing (and allocates nothing).
+        const LINEAR: usize = 16;
         let mut constant = Number::ZERO;
-        let mut order: Vec<ExprId> = Vec::new();
-        let mut coeffs: FxMap<ExprId, Number> = FxMap::default();
+        // (non-numeric part, summed coefficient, the original term while it is alone)
+        let mut groups: Vec<(ExprId, Number, Option<ExprId>)> = Vec::new();
+        let mut index: FxMap<ExprId, usize> = FxMap::default();
         let mut stack: Vec<ExprId> = terms.into_iter().collect();
         stack.reverse();
         while let Some(t) = stack.pop() {
@@ -591,19 +594,34 @@ impl Context {
                 }
                 _ => {
                     let (c, r) = self.split_coeff(t);
-                    match coeffs.get_mut(&r) {
-                        Some(acc) => *acc = acc.add(c),
-                        None => {
-                            coeffs.insert(r, c);
-                            order.push(r);
+                    let found = if groups.len() < LINEAR {
+                        groups.iter().position(|g| g.0 == r)
+                    } else {
+                        for (i, g) in groups.iter().enumerate().skip(index.len()) {
+                            index.insert(g.0, i);
                         }
+                        index.get(&r).copied()
+                    };
+                    match found {
+                        Some(i) => {
+                            let g = &mut groups[i];
+                            g.1 = g.1.add(c);
+                            g.2 = None;
+                        }
+                        None => groups.push((r, c, Some(t))),
                     }
                 }
             }
         }
-        let mut out = Vec::with_capacity(order.len() + 1);
-        for r in order {
-            let c = coeffs[&r];
+        let mut out = Vec::with_capacity(groups.len() + 1);
+        for (r, c, alone) in groups {
+            if let Some(t) = alone {
+                // a canonical term that met no like term is its own scaled form
+                if !c.is_zero() {
+                    out.push(t);
+                }
+                continue;
+            }
             if c.is_zero() {
                 continue;
             }
@@ -644,23 +662,31 @@ impl Context {
 
     /// Canonical product of any number of factors.
     pub fn mul_many(&mut self, factors: impl IntoIterator<Item = ExprId>) -> ExprId {
+        /// Below this many distinct bases a linear scan beats hashing (and allocates nothing).
+        const LINEAR: usize = 16;
         let mut coeff = Number::ONE;
-        let mut order: Vec<ExprId> = Vec::new();
-        let mut exps: FxMap<ExprId, Vec<ExprId>> = FxMap::default();
+        // (base, first exponent, further exponents) in first-encounter order
+        let mut groups: Vec<(ExprId, ExprId, Vec<ExprId>)> = Vec::new();
+        let mut index: FxMap<ExprId, usize> = FxMap::default();
         let mut stack: Vec<ExprId> = factors.into_iter().collect();
         while let Some(f) = stack.pop() {
             match self.node(f) {
                 Node::Undefined => return Self::UNDEFINED,
                 Node::Num(n) => coeff = coeff.mul(*n),
-                Node::Mul(fs) => stack.extend_from_slice(&fs.clone()),
+                Node::Mul(fs) => stack.extend_from_slice(fs),
                 _ => {
                     let (b, x) = self.split_pow(f);
-                    match exps.get_mut(&b) {
-                        Some(v) => v.push(x),
-                        None => {
-                            exps.insert(b, vec![x]);
-                            order.push(b);
+                    let found = if groups.len() < LINEAR {
+                        groups.iter().position(|g| g.0 == b)
+                    } else {
+                        for (i, g) in groups.iter().enumerate().skip(index.len()) {
+                            index.insert(g.0, i);
                         }
+                        index.get(&b).copied()
+                    };
+                    match found {
+                        Some(i) => groups[i].2.push(x),
+                        None => groups.push((b, x, Vec::new())),
                     }
                 }
             }
@@ -668,11 +694,14 @@ impl Context {
         if coeff.is_zero() && coeff.is_exact() {
             return Self::ZERO;
         }
-        let mut out: Vec<ExprId> = Vec::with_capacity(order.len());
+        let mut out: Vec<ExprId> = Vec::with_capacity(groups.len());
         let mut again: Vec<ExprId> = Vec::new();
-        for b in order {
-            let xs = exps.remove(&b).unwrap();
-            let x = if xs.len() == 1 { xs[0] } else { self.add_many(xs) };
+        for (b, x0, more) in groups {
+            let x = if more.is_empty() {
+                x0
+            } else {
+                self.add_many(std::iter::once(x0).chain(more))
+            };
             let p = self.pow(b, x);
             match self.node(p) {
                 Node::Undefined => return Self::UNDEFINED,
