@@ -31,8 +31,32 @@
 //! | floquet | `period`, `rtol` |
 //! | sweep | `stability`, `vary` (NAME=START:STOP:COUNT), `period`, `rtol`, `equilibrium` |
 //! | boundary | `stability`, `vary` (NAME=LO:HI), `samples`, `period`, `rtol`, `equilibrium` |
-//! | chart | `stability`, `x`, `y` (NAME=START:STOP:COUNT), `period`, `rtol`, `equilibrium` |
+//! | chart | `stability`, `x`, `y` (NAME=START:STOP:COUNT), `period`, `rtol`, `equilibrium`, `trace` |
+//! | boundary_curve | `stability`, `over` (outer NAME=START:STOP:COUNT), `vary` (inner NAME=LO:HI), `samples`, `tie`, `reference`, `period`, `rtol`, `equilibrium` |
+//! | compare | `runs` (each `label`, `panel`, and `set`/`prescribe`/`initial`/`model` overrides), `state`, `columns`, `t_end`, `t_start`, `integrator`, `rtol`, `atol`, `samples` |
+//!
+//! `chart` with `trace = "X=START:STOP:COUNT"` also traces the boundaries in the chart's y
+//! parameter at each of those x values (a `boundary_curve` over the y range) and draws them
+//! over the map; `boundary_curve` and `compare` are in [`crate::analysis::compose`]:
+//!
+//! ```toml
+//! [[analysis]]
+//! kind = "boundary_curve"
+//! stability = "floquet"
+//! over = "rho=0.05:2:79"              # outer parameter
+//! vary = "theta0=0.001:2.5"           # inner parameter, searched at each outer value
+//! tie = { zeta = "0.01/rho" }         # parameters set from the outer one
+//! reference = { "first order" = "sqrt(4*(rho^2-1)/3)" }
+//!
+//! [[analysis]]
+//! kind = "compare"
+//! state = "r"
+//! columns = 2
+//! t_end = 60.0
+//! runs = [ { label = "0.53 rad", panel = "nonlinear", set = { theta0 = 0.53 } } ]
+//! ```
 
+use crate::analysis::compose::{boundary_curve, compare, BoundaryCurveSpec, CompareRun};
 use crate::analysis::floquet::{floquet, FloquetSettings};
 use crate::analysis::modes::{modes, ModesSettings};
 use crate::analysis::simulate::{simulate, OdeMethod, SimulateOptions};
@@ -120,6 +144,33 @@ pub struct AnalysisEntry {
     vary: Option<String>,
     x: Option<String>,
     y: Option<String>,
+    // composed analyses (crate::analysis::compose)
+    trace: Option<String>,
+    over: Option<String>,
+    #[serde(default)]
+    tie: BTreeMap<String, String>,
+    #[serde(default)]
+    reference: BTreeMap<String, String>,
+    #[serde(default)]
+    runs: Vec<RunEntry>,
+    state: Option<String>,
+    columns: Option<usize>,
+}
+
+/// One simulation of a `compare` analysis.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunEntry {
+    label: String,
+    #[serde(default)]
+    panel: String,
+    model: Option<String>,
+    #[serde(default)]
+    set: BTreeMap<String, f64>,
+    #[serde(default)]
+    prescribe: BTreeMap<String, String>,
+    #[serde(default)]
+    initial: BTreeMap<String, f64>,
 }
 
 /// A parsed case file.
@@ -207,7 +258,44 @@ const KEYS: &[(&str, &[&str])] = &[
     ),
     (
         "chart",
-        &["stability", "x", "y", "period", "rtol", "equilibrium"],
+        &[
+            "stability",
+            "x",
+            "y",
+            "period",
+            "rtol",
+            "equilibrium",
+            "trace",
+            "samples",
+        ],
+    ),
+    (
+        "boundary_curve",
+        &[
+            "stability",
+            "over",
+            "vary",
+            "samples",
+            "tie",
+            "reference",
+            "period",
+            "rtol",
+            "equilibrium",
+        ],
+    ),
+    (
+        "compare",
+        &[
+            "runs",
+            "state",
+            "columns",
+            "t_end",
+            "t_start",
+            "integrator",
+            "rtol",
+            "atol",
+            "samples",
+        ],
     ),
 ];
 
@@ -231,6 +319,13 @@ impl AnalysisEntry {
         add("vary", self.vary.is_some());
         add("x", self.x.is_some());
         add("y", self.y.is_some());
+        add("trace", self.trace.is_some());
+        add("over", self.over.is_some());
+        add("tie", !self.tie.is_empty());
+        add("reference", !self.reference.is_empty());
+        add("runs", !self.runs.is_empty());
+        add("state", self.state.is_some());
+        add("columns", self.columns.is_some());
         v
     }
 }
@@ -538,8 +633,158 @@ impl Case {
                     let cb = progress(&name);
                     let ch = stability_chart(&ev, &params, (&xn, &xr), (&yn, &yr), cb.as_deref())
                         .map_err(wrap)?;
-                    ch.write(&dir, &name).map_err(wrap)?;
-                    format!("{:.2} % of cells stable", 100.0 * ch.stable_fraction())
+                    let mut traced = String::new();
+                    match &a.trace {
+                        None => ch.write(&dir, &name).map_err(wrap)?,
+                        Some(t) => {
+                            // composed: boundaries in y at each trace value of x, over the map
+                            let (tn, tr) = parse_range("trace", t).map_err(spec_err)?;
+                            if tn != xn {
+                                return Err(invalid(format!(
+                                    "`trace` varies `{tn}`: expected the chart's x parameter `{xn}`"
+                                )));
+                            }
+                            drop(ev);
+                            let spec = BoundaryCurveSpec {
+                                outer: (tn, tr),
+                                inner: (yn.clone(), yr.start, yr.stop),
+                                ties: Vec::new(),
+                                references: Vec::new(),
+                                boundary: BoundaryOptions {
+                                    samples: a
+                                        .samples
+                                        .unwrap_or(BoundaryOptions::default().samples),
+                                    ..BoundaryOptions::default()
+                                },
+                            };
+                            let bc =
+                                boundary_curve(&mut session, &x0, &params, kind, &point, &spec)
+                                    .map_err(wrap)?;
+                            bc.write(&dir, &format!("{name}-traced"), None)
+                                .map_err(wrap)?;
+                            ch.write_with(&dir, &name, &bc.curves_by_order("traced"))
+                                .map_err(wrap)?;
+                            traced = format!(
+                                ", {} boundaries traced at {} values of {xn}",
+                                bc.crossings.iter().map(|c| c.len()).sum::<usize>(),
+                                bc.values.len()
+                            );
+                        }
+                    }
+                    format!(
+                        "{:.2} % of cells stable{traced}",
+                        100.0 * ch.stable_fraction()
+                    )
+                }
+                "boundary_curve" => {
+                    let kind = stability()?;
+                    let o = a
+                        .over
+                        .as_deref()
+                        .ok_or_else(|| invalid("`boundary_curve` needs `over`".into()))?;
+                    let v = a
+                        .vary
+                        .as_deref()
+                        .ok_or_else(|| invalid("`boundary_curve` needs `vary`".into()))?;
+                    let (on, or) = parse_range("over", o).map_err(spec_err)?;
+                    let (vn, lo, hi) = parse_interval("vary", v).map_err(spec_err)?;
+                    let spec = BoundaryCurveSpec {
+                        outer: (on.clone(), or),
+                        inner: (vn.clone(), lo, hi),
+                        ties: a.tie.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
+                        references: a
+                            .reference
+                            .iter()
+                            .map(|(k, v)| (k.clone(), v.clone()))
+                            .collect(),
+                        boundary: BoundaryOptions {
+                            samples: a.samples.unwrap_or(BoundaryOptions::default().samples),
+                            ..BoundaryOptions::default()
+                        },
+                    };
+                    let bc = boundary_curve(&mut session, &x0, &params, kind, &point, &spec)
+                        .map_err(wrap)?;
+                    bc.write(&dir, &name, None).map_err(wrap)?;
+                    let found: Vec<f64> = bc.first_unstable.iter().flatten().copied().collect();
+                    format!(
+                        "{} values of {on}: unstable somewhere in {vn} at {}; smallest unstable {vn} = {:.6}",
+                        bc.values.len(),
+                        found.len(),
+                        found.iter().copied().fold(f64::INFINITY, f64::min)
+                    )
+                }
+                "compare" => {
+                    if a.runs.is_empty() {
+                        return Err(invalid("`compare` needs `runs`".into()));
+                    }
+                    let state = a
+                        .state
+                        .as_deref()
+                        .ok_or_else(|| invalid("`compare` needs `state`".into()))?;
+                    let t_end = a
+                        .t_end
+                        .ok_or_else(|| invalid("`compare` needs `t_end` (s)".into()))?;
+                    let mut o = SimulateOptions::until(t_end);
+                    if let Some(v) = a.t_start {
+                        o.t_start = v;
+                    }
+                    if let Some(m) = &a.integrator {
+                        o.method = OdeMethod::from_name(m).ok_or_else(|| {
+                            invalid(format!(
+                                "integrator `{m}`: expected dop853, dopri5 or radau5"
+                            ))
+                        })?;
+                    }
+                    if let Some(v) = a.rtol {
+                        o.rtol = v;
+                    }
+                    if let Some(v) = a.atol {
+                        o.atol = v;
+                    }
+                    if let Some(v) = a.samples {
+                        o.samples = v;
+                    }
+                    let mut runs = Vec::new();
+                    for r in &a.runs {
+                        let mut su = setup.clone();
+                        if let Some(m) = &r.model {
+                            su.model = Some(self.resolve_model(m));
+                        }
+                        su.set.extend(r.set.clone());
+                        su.prescribe.extend(r.prescribe.clone());
+                        su.initial.extend(r.initial.clone());
+                        let rs = ModelSpec {
+                            model: su.model.clone().expect("model resolved"),
+                            method,
+                            set: su.set.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+                            prescribe: su
+                                .prescribe
+                                .iter()
+                                .map(|(k, v)| (k.clone(), v.clone()))
+                                .collect(),
+                            jacobian: true,
+                        };
+                        let s = Session::load(&rs).map_err(|e| wrap(e.into()))?;
+                        let init: Vec<(String, f64)> =
+                            su.initial.iter().map(|(k, v)| (k.clone(), *v)).collect();
+                        let x = s.initial_state(&init).map_err(|e| wrap(e.into()))?;
+                        let sim = simulate(&s, &x, &s.params, &o).map_err(wrap)?;
+                        runs.push(CompareRun {
+                            label: r.label.clone(),
+                            panel: r.panel.clone(),
+                            simulation: sim,
+                        });
+                    }
+                    let c = compare(state, runs).map_err(wrap)?;
+                    c.write(&dir, &name, a.columns.unwrap_or(0)).map_err(wrap)?;
+                    c.runs
+                        .iter()
+                        .zip(c.envelope_growth())
+                        .map(|(r, g)| {
+                            format!("{} [{}]: envelope growth {g:.4} 1/s", r.label, r.panel)
+                        })
+                        .collect::<Vec<_>>()
+                        .join("; ")
                 }
                 other => unreachable!("kind `{other}` checked when the case was read"),
             };

@@ -301,6 +301,34 @@ impl BoundaryCurve {
         t
     }
 
+    /// The k-th boundary (in ascending inner order) at each outer value joined into curve k,
+    /// broken where the number of boundaries changes: `(name, outer values, inner values)`,
+    /// for drawing over a chart.
+    pub fn curves_by_order(&self, name: &str) -> Vec<(String, Vec<f64>, Vec<f64>)> {
+        let mut out: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+        let mut open: Vec<usize> = Vec::new(); // index in `out` of the open curve k
+        let mut count = usize::MAX;
+        for (v, cs) in self.values.iter().zip(&self.crossings) {
+            if cs.len() != count {
+                open.clear();
+                for _ in cs {
+                    open.push(out.len());
+                    out.push((String::new(), Vec::new(), Vec::new()));
+                }
+                count = cs.len();
+            }
+            for (k, c) in cs.iter().enumerate() {
+                out[open[k]].1.push(*v);
+                out[open[k]].2.push(c.value);
+            }
+        }
+        out.retain(|c| c.1.len() > 1);
+        if let Some(first) = out.first_mut() {
+            first.0 = name.to_string();
+        }
+        out
+    }
+
     /// Every crossing: `outer, inner, kind, direction, frequency` (kind/direction coded in
     /// the comment lines).
     pub fn crossings_table(&self) -> Table {
