@@ -959,6 +959,7 @@ impl Model {
         let dissipation = get(&mut b, &self.dissipation, "dissipation", Allow::Rates);
         // Point masses (constant masses).
         let mut masses = Vec::new();
+        let mut mass_index = Vec::new();
         for (i, m) in self.masses.iter().enumerate() {
             let key = format!("masses[{}]", i + 1);
             let mass = b.expr(&m.mass, m.line, &format!("{key}.mass"), Allow::Positions);
@@ -985,6 +986,7 @@ impl Model {
             );
             if let (Some(mass), Some(position)) = (mass, pos) {
                 masses.push(PointMass { mass, position });
+                mass_index.push(i);
             }
         }
         if self.kinetic.is_none() && self.masses.is_empty() {
@@ -1122,7 +1124,8 @@ impl Model {
             kinetic
         };
         // Units.
-        if self.coordinates.iter().any(|c| c.unit.is_some()) && b.problems.is_empty() {
+        // (checked on every expression that parsed, so unit problems are listed with the rest)
+        if self.coordinates.iter().any(|c| c.unit.is_some()) {
             let t_sym = b.ctx.symbol_id(b.ctx.time()).expect("t");
             let mut sym_dims: Vec<(SymbolId, Option<Dim>)> = vec![(t_sym, Some(Dim::TIME))];
             for (i, c) in self.coordinates.iter().enumerate() {
@@ -1178,7 +1181,8 @@ impl Model {
                     what,
                 ));
             }
-            for (i, (m, pm)) in self.masses.iter().zip(&masses).enumerate() {
+            for (&i, pm) in mass_index.iter().zip(&masses) {
+                let m = &self.masses[i];
                 checks.push((
                     format!("masses[{}].mass", i + 1),
                     m.line,
@@ -1224,6 +1228,7 @@ impl Model {
             }
         }
         if !b.problems.is_empty() {
+            b.problems.sort_by_key(|p| p.line.unwrap_or(usize::MAX));
             return Err(MechError::problems(&self.name, b.problems));
         }
         let forces: Vec<ExprId> = forces.into_iter().map(|v| b.ctx.add_many(v)).collect();

@@ -180,3 +180,17 @@ fn syntax_errors_give_the_line() {
     let e = build_err("name = \"x\"\ncoordinates = [\"x\"\nkinetic = 3\n");
     assert!(e.contains("line"), "{e}");
 }
+
+#[test]
+fn unit_problems_are_listed_with_the_others_in_line_order() {
+    let src = GOOD
+        .replace("k*x^2/2", "k*x/2")
+        .replace("m*x'^2/2", "m*x'^2/2 + mm*x'^2");
+    let e = build_err(&src);
+    assert!(e.contains("2 problems"), "{e}");
+    let a = e
+        .find("unknown symbol `mm`")
+        .expect("unknown symbol listed");
+    let b = e.find("inconsistent units").expect("units listed");
+    assert!(a < b, "line order: {e}");
+}
