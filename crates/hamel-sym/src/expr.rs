@@ -372,20 +372,21 @@ impl Context {
         for k in 0..order {
             match self.symbols[cur.index()].kind {
                 SymbolKind::Parameter => return Self::ZERO,
-                SymbolKind::Time => return if k + 1 == order { Self::ONE } else { Self::ZERO },
+                SymbolKind::Time => {
+                    return if k + 1 == order {
+                        Self::ONE
+                    } else {
+                        Self::ZERO
+                    }
+                }
                 SymbolKind::Coordinate { base, order: o } => {
                     if let Some(n) = self.symbols[cur.index()].next {
                         cur = n;
                     } else {
                         let base_name = self.symbols[base.index()].name.clone();
                         let name = format!("{}{}", base_name, "'".repeat(o as usize + 1));
-                        let n = self.new_symbol(
-                            &name,
-                            SymbolKind::Coordinate {
-                                base,
-                                order: o + 1,
-                            },
-                        );
+                        let n =
+                            self.new_symbol(&name, SymbolKind::Coordinate { base, order: o + 1 });
                         self.symbols[cur.index()].next = Some(n);
                         cur = n;
                     }
@@ -751,14 +752,20 @@ impl Context {
 
     /// Canonical power `base ^ exponent`.
     pub fn pow(&mut self, base: ExprId, exponent: ExprId) -> ExprId {
-        if matches!(self.node(base), Node::Undefined) || matches!(self.node(exponent), Node::Undefined) {
+        if matches!(self.node(base), Node::Undefined)
+            || matches!(self.node(exponent), Node::Undefined)
+        {
             return Self::UNDEFINED;
         }
         let en = self.as_number(exponent);
         let bn = self.as_number(base);
         if let Some(e) = en {
             if e.is_zero() {
-                return if e.is_exact() { Self::ONE } else { self.float(1.0) };
+                return if e.is_exact() {
+                    Self::ONE
+                } else {
+                    self.float(1.0)
+                };
             }
             if e.is_one() && e.is_exact() {
                 return base;
@@ -776,8 +783,8 @@ impl Context {
                 };
             }
         }
-        match (bn, en) {
-            (Some(b), Some(e)) => {
+        if let (Some(b), Some(e)) = (bn, en) {
+            {
                 if let Some(k) = e.as_integer() {
                     if k.abs() <= 512 {
                         if let Some(r) = b.powi(k) {
@@ -804,7 +811,6 @@ impl Context {
                 }
                 return self.intern(Node::Pow(base, exponent));
             }
-            _ => {}
         }
         match self.node(base).clone() {
             Node::Pow(b0, e0) => {

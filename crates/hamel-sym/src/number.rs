@@ -26,6 +26,9 @@ fn gcd(mut a: i128, mut b: i128) -> i128 {
     a
 }
 
+// `add`, `mul`, … are named like the operator traits on purpose; `div` and `recip` are
+// fallible (division by zero), so the traits would not fit all of them.
+#[allow(clippy::should_implement_trait)]
 impl Number {
     pub const ZERO: Number = Number::Rational(0, 1);
     pub const ONE: Number = Number::Rational(1, 1);
@@ -142,7 +145,7 @@ impl Number {
         match self {
             Number::Rational(0, _) => None,
             Number::Rational(n, d) => Number::rational(d, n),
-            Number::Float(x) if x == 0.0 => None,
+            Number::Float(0.0) => None,
             Number::Float(x) => Some(Number::float(1.0 / x)),
         }
     }
@@ -174,7 +177,7 @@ impl Number {
         let Number::Rational(n, d) = self else {
             return None;
         };
-        if n < 0 && k % 2 == 0 {
+        if n < 0 && k.is_multiple_of(2) {
             return None;
         }
         let root = |v: i128| -> Option<i128> {
@@ -265,8 +268,14 @@ mod tests {
         assert_eq!(a.div(b), Some(Number::int(2)));
         assert_eq!(Number::rational(2, -4), Number::rational(-1, 2));
         assert_eq!(Number::int(0).recip(), None);
-        assert_eq!(Number::rational(2, 3).unwrap().powi(-2), Number::rational(9, 4));
-        assert_eq!(Number::rational(4, 9).unwrap().exact_root(2), Number::rational(2, 3));
+        assert_eq!(
+            Number::rational(2, 3).unwrap().powi(-2),
+            Number::rational(9, 4)
+        );
+        assert_eq!(
+            Number::rational(4, 9).unwrap().exact_root(2),
+            Number::rational(2, 3)
+        );
         assert_eq!(Number::int(2).exact_root(2), None);
     }
 
