@@ -127,3 +127,26 @@ fn harmonic_rotation_gives_a_periodic_radial_stiffness() {
         "periodic radial stiffness",
     );
 }
+
+#[test]
+fn prescribed_table_in_the_file_and_set_values_for_its_new_symbols() {
+    let src = hamel_mech::builtin::BUILTINS
+        .iter()
+        .find(|b| b.name == "sprung-pendulum")
+        .unwrap()
+        .toml
+        .to_string()
+        + "\n[prescribed]\ntheta = \"Omega*t\"\n";
+    let model = hamel_mech::Model::from_toml(&src, "spun.toml").unwrap();
+    assert_eq!(model.prescribed.len(), 1);
+    let mut ctx = Context::new();
+    let opts = BuildOptions {
+        set: vec![("Omega".into(), 3.0)],
+        ..Default::default()
+    };
+    let sys = model.build(&mut ctx, &opts).unwrap();
+    assert_eq!(sys.parameter("Omega").unwrap().value, Some(3.0));
+    let eom = derive(&mut ctx, &sys, Method::Olsen).unwrap();
+    assert_eq!(eom.ndof(), 1);
+    assert_eq!(eom.constraint_forces.len(), 1);
+}
