@@ -28,14 +28,16 @@
 //! [`Context::simplify`] returns an expression equal to its input (as a function, away from
 //! removable singularities cancelled by the canonical constructors, like `x/x = 1`) and:
 //!
-//! - it is `0` whenever `equivalent(e, 0)` (so identities simplify to zero, constants to the
-//!   constant when `e - c` is zero in the normal form);
-//! - it is never larger (in `dag_size`) than the smallest normal form it tried (sin-reduced,
-//!   cos-reduced, each expanded or over a common denominator), or the input when the input
-//!   was strictly smaller than all of those (so `(x + y)^10` stays as it is);
-//! - terms are grouped by their time-dependent factors, with the constant coefficients
-//!   summed (`k x − m Ω² x` reads `(k − m Ω²) x`), and `sin(u)^a cos(u)^−b` becomes
-//!   `tan(u)^min(a,b) …`.
+//! - it is `0` whenever `equivalent(e, 0)` (identities simplify to zero), and a number `c`
+//!   whenever `e` has no sums in denominators and `equivalent(e, c)` (the normal form of such
+//!   an `e` is then `c` itself);
+//! - the form it starts from is the smallest (in `dag_size`) of the normal forms it tried
+//!   (sin-reduced, cos-reduced, each expanded and over a common denominator), or the input
+//!   when the input was strictly smaller than all of those (so `(x + y)^10` stays as it is);
+//! - a readability pass then groups terms by their time-dependent factors with the constant
+//!   coefficients summed (`k x − m Ω² x` reads `(k − m Ω²) x`), takes factors common to a
+//!   coefficient out (`g l m0 + g l m1 -> g l (m0 + m1)`), and writes `sin(u)^a cos(u)^−b` as
+//!   `tan(u)^min(a,b) …`; this pass changes the form only, never the value.
 //!
 //! It does not guarantee a unique result for equal inputs (use [`Context::trig_normal`] or
 //! [`Context::equivalent`] for decisions), polynomial gcd cancellation of non-identical
