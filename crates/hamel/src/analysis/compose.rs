@@ -596,6 +596,89 @@ impl Comparison {
     }
 }
 
+/// The Mathieu form of a one-degree-of-freedom linear equation `M x'' + C x' + K(t) x = 0` whose
+/// stiffness depends on time through `cos(ω t)`, `sin(ω t)` (degree ≤ 2, no odd harmonics): in
+/// `τ = ω t` it reads `x_ττ + 2μ x_τ + (a − 2q cos 2τ) x = 0` (Abramowitz & Stegun 20.1.1) with
+/// `a = (K₀ + K₂/2)/(M ω²)`, `q = −K₂/(4 M ω²)`, `μ = C/(2 M ω)`, where `K = K₀ + K₂ cos²(ω t)`
+/// after `sin² = 1 − cos²`. All symbolic (simplified).
+#[derive(Clone, Copy, Debug)]
+pub struct MathieuForm {
+    pub a: ExprId,
+    pub q: ExprId,
+    pub mu: ExprId,
+}
+
+/// Derive the [`MathieuForm`] of `m x'' + c x' + k(t) x = 0` with the forcing frequency
+/// `omega` (an expression) and the time symbol `t`; an error says which term breaks the form.
+pub fn mathieu_form(
+    ctx: &mut Context,
+    m: ExprId,
+    c: ExprId,
+    k: ExprId,
+    t: ExprId,
+    omega: ExprId,
+) -> Result<MathieuForm, AnalysisError> {
+    let bad = |ctx: &Context, what: &str| AnalysisError::BadOption {
+        name: "Mathieu form".into(),
+        value: hamel_sym::to_text(ctx, k),
+        expected: what.to_string(),
+    };
+    let wt = ctx.mul(omega, t);
+    let cw = ctx.cos(wt);
+    let sw = ctx.func(hamel_sym::Func::Sin, wt);
+    let kn = ctx.trig_normal(k);
+    let zero = Context::ZERO;
+    let d_s = ctx.diff(kn, sw);
+    let d_s = ctx.trig_normal(d_s);
+    if !ctx.is_zero(d_s) {
+        return Err(bad(ctx, "a stiffness without odd powers of sin(omega t)"));
+    }
+    let d1 = ctx.diff(kn, cw);
+    let d2 = ctx.diff(d1, cw);
+    let d3 = ctx.diff(d2, cw);
+    let d3 = ctx.trig_normal(d3);
+    if !ctx.is_zero(d3) {
+        return Err(bad(ctx, "a stiffness of degree <= 2 in cos(omega t)"));
+    }
+    let k1 = ctx.subs(d1, &[(cw, zero)]);
+    let k1 = ctx.trig_normal(k1);
+    if !ctx.is_zero(k1) {
+        return Err(bad(
+            ctx,
+            "no cos(omega t) term (a harmonic at omega makes it a Hill equation, not Mathieu's)",
+        ));
+    }
+    let k0 = ctx.subs(kn, &[(cw, zero)]);
+    let half = ctx.rational(1, 2);
+    let k2 = ctx.mul(half, d2);
+    for e in [k0, k2] {
+        if ctx.diff(e, t) != Context::ZERO {
+            let de = ctx.diff(e, t);
+            let de = ctx.trig_normal(de);
+            if !ctx.is_zero(de) {
+                return Err(bad(ctx, "time only through cos(omega t)"));
+            }
+        }
+    }
+    let w2 = ctx.mul(omega, omega);
+    let mw2 = ctx.mul(m, w2);
+    let k2h = ctx.mul(half, k2);
+    let num_a = ctx.add(k0, k2h);
+    let a = ctx.div(num_a, mw2);
+    let four = ctx.int(-4);
+    let den_q = ctx.mul(four, mw2);
+    let q = ctx.div(k2, den_q);
+    let two = ctx.int(2);
+    let mw = ctx.mul(m, omega);
+    let den_mu = ctx.mul(two, mw);
+    let mu = ctx.div(c, den_mu);
+    Ok(MathieuForm {
+        a: ctx.simplify(a),
+        q: ctx.simplify(q),
+        mu: ctx.simplify(mu),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
