@@ -473,13 +473,14 @@ impl Context {
     /// forms, with `sin(u)/cos(u)` written `tan(u)`.
     pub fn trigsimp(&mut self, e: ExprId) -> ExprId {
         let a = self.normal_form(e, TrigReduce::SinToCos);
+        let a = self.tan_recombine(a);
         let b = self.normal_form(e, TrigReduce::CosToSin);
-        let pick = if self.dag_size(&[b]) < self.dag_size(&[a]) {
+        let b = self.tan_recombine(b);
+        if self.dag_size(&[b]) < self.dag_size(&[a]) {
             b
         } else {
             a
-        };
-        self.tan_recombine(pick)
+        }
     }
 
     /// `(numerator, denominator)`: the expression over a common denominator, numerator in
@@ -542,6 +543,9 @@ impl Context {
                 cands.push(f);
             }
         }
+        for c in cands.iter_mut() {
+            *c = self.tan_recombine(*c);
+        }
         let mut best = cands[0];
         let mut best_size = self.dag_size(&[best]);
         for &c in &cands[1..] {
@@ -554,7 +558,11 @@ impl Context {
         if self.dag_size(&[e]) < best_size {
             best = e;
         }
-        let r = self.tan_recombine(best);
+        let r = if best == e {
+            self.tan_recombine(e)
+        } else {
+            best
+        };
         self.readable(r)
     }
 

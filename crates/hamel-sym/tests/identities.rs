@@ -435,3 +435,38 @@ fn more_collect_and_equivalence() {
     sym!("simplify((x^2 - 1)/(x - 1) - (x + 1))" =>> "0");
     sym!("simplify(cos(b)^2*sin(a)^2 + cos(a)^2*cos(b)^2 + sin(b)^2)" =>> "1");
 }
+
+#[test]
+fn trig_normal_form_and_trigsimp() {
+    sym!("normal(sin(x)^2)" =>> "1 - cos(x)^2");
+    sym!("normal(sin(x)^3)" =>> "sin(x) - sin(x)*cos(x)^2");
+    sym!("normal(tan(x)*cos(x)^2)" =>> "sin(x)*cos(x)");
+    sym!("normal(cos(x)^2 - 1)" =>> "normal(-sin(x)^2)");
+    sym!("trigsimp(cos(x)^4 - 2*cos(x)^2 + 1)" =>> "sin(x)^4");
+    sym!("trigsimp(sin(y)*cos(y)^2 + sin(y)^3)" =>> "sin(y)");
+    sym!("trigsimp(sin(x)^2/cos(x)^2)" =>> "tan(x)^2");
+    // angle-addition is outside the normal form: a different atom, reported unequal
+    let r = std::panic::catch_unwind(|| sym!("sin(2*x)" => "2*sin(x)*cos(x)"));
+    assert!(r.is_err());
+}
+
+#[test]
+fn float_constants_and_undefined() {
+    sym!("d(float(2.5)*x^2, x)" =>> "float(5.0)*x");
+    sym!("expand(float(0.5)*(x + y))" =>> "float(0.5)*x + float(0.5)*y");
+    use hamel_sym::Context;
+    let mut c = Context::new();
+    let x = c.symbol("x");
+    let u = c.div(x, Context::ZERO);
+    assert_eq!(c.diff(u, x), Context::UNDEFINED);
+    assert_eq!(c.simplify(u), Context::UNDEFINED);
+    assert!(!c.equivalent(u, u));
+    // 1/(sin^2 + cos^2 - 1) divides by an expression that is identically zero
+    let s = c.sin(x);
+    let co = c.cos(x);
+    let s2 = c.powi(s, 2);
+    let c2 = c.powi(co, 2);
+    let z = c.add_many([s2, c2, Context::MINUS_ONE]);
+    let q = c.div(Context::ONE, z);
+    assert_eq!(c.simplify(q), Context::UNDEFINED);
+}
