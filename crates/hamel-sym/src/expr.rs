@@ -543,8 +543,13 @@ impl Context {
 
     /// `coeff * rest` for a canonical non-numeric `rest` (no re-collection needed).
     pub fn scale(&mut self, coeff: Number, rest: ExprId) -> ExprId {
-        if coeff.is_zero() && coeff.is_exact() {
-            return Self::ZERO;
+        if coeff.is_zero() {
+            // exact 0 times anything is 0; a float 0 gives the float 0 (one form, not `0.0*x`)
+            return if coeff.is_exact() {
+                Self::ZERO
+            } else {
+                self.float(0.0)
+            };
         }
         if let Node::Undefined = self.node(rest) {
             return Self::UNDEFINED;

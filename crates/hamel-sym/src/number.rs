@@ -15,15 +15,17 @@ pub enum Number {
     Float(f64),
 }
 
-fn gcd(mut a: i128, mut b: i128) -> i128 {
-    a = a.abs();
-    b = b.abs();
+/// Greatest common divisor of `|a|` and `|b|`; safe for `i128::MIN` (whose gcd with anything
+/// but a power of two fits in `i128`; `gcd(MIN, 0)` and `gcd(MIN, MIN)` saturate to `i128::MAX`,
+/// which only makes a reduction fall through to the float fallback).
+fn gcd(a: i128, b: i128) -> i128 {
+    let (mut a, mut b) = (a.unsigned_abs(), b.unsigned_abs());
     while b != 0 {
         let r = a % b;
         a = b;
         b = r;
     }
-    a
+    i128::try_from(a).unwrap_or(i128::MAX)
 }
 
 // `add`, `mul`, … are named like the operator traits on purpose; `div` and `recip` are
@@ -47,15 +49,21 @@ impl Number {
         let g = gcd(num, den);
         let (mut n, mut d) = (num / g.max(1), den / g.max(1));
         if d < 0 {
-            n = -n;
-            d = -d;
+            n = n.checked_neg()?;
+            d = d.checked_neg()?;
         }
         Some(Number::Rational(n, d))
     }
 
     /// An `f64` constant; `-0.0` is normalised to `0.0` so equal values hash alike.
     pub fn float(x: f64) -> Number {
-        Number::Float(if x == 0.0 { 0.0 } else { x })
+        Number::Float(if x == 0.0 {
+            0.0
+        } else if x.is_nan() {
+            f64::NAN
+        } else {
+            x
+        })
     }
 
     pub fn to_f64(self) -> f64 {
@@ -277,6 +285,17 @@ mod tests {
             Number::rational(2, 3)
         );
         assert_eq!(Number::int(2).exact_root(2), None);
+    }
+
+    #[test]
+    fn extreme_integers_do_not_panic() {
+        let min = Number::int(i128::MIN);
+        let r = min.add(Number::int(-1));
+        assert!(matches!(r, Number::Float(_)));
+        assert!(Number::rational(i128::MIN, -1).is_none());
+        assert_eq!(Number::rational(i128::MIN, 2), Some(Number::int(i128::MIN / 2)));
+        let _ = min.mul(min).neg().sub(Number::int(i128::MAX));
+        assert!(matches!(Number::float(f64::NAN), Number::Float(x) if x.to_bits() == f64::NAN.to_bits()));
     }
 
     #[test]

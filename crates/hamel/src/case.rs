@@ -33,6 +33,7 @@
 //! | boundary | `stability`, `vary` (NAME=LO:HI), `samples`, `period`, `rtol`, `equilibrium` |
 //! | chart | `stability`, `x`, `y` (NAME=START:STOP:COUNT), `period`, `rtol`, `equilibrium`, `trace` |
 //! | boundary_curve | `stability`, `over` (outer NAME=START:STOP:COUNT), `vary` (inner NAME=LO:HI), `samples`, `tie`, `reference`, `period`, `rtol`, `equilibrium` |
+//! | linear_form | `frequency` (an expression: print the Mathieu form a, q, mu in tau = frequency*t) |
 //! | compare | `runs` (each `label`, `panel`, and `set`/`prescribe`/`initial`/`model` overrides), `state`, `columns`, `t_end`, `t_start`, `integrator`, `rtol`, `atol`, `samples` |
 //!
 //! `chart` with `trace = "X=START:STOP:COUNT"` also traces the boundaries in the chart's y
@@ -56,7 +57,9 @@
 //! runs = [ { label = "0.53 rad", panel = "nonlinear", set = { theta0 = 0.53 } } ]
 //! ```
 
-use crate::analysis::compose::{boundary_curve, compare, BoundaryCurveSpec, CompareRun};
+use crate::analysis::compose::{
+    boundary_curve, compare, linear_form, BoundaryCurveSpec, CompareRun,
+};
 use crate::analysis::floquet::{floquet, FloquetSettings};
 use crate::analysis::modes::{modes, ModesSettings};
 use crate::analysis::simulate::{simulate, OdeMethod, SimulateOptions};
@@ -155,6 +158,7 @@ pub struct AnalysisEntry {
     runs: Vec<RunEntry>,
     state: Option<String>,
     columns: Option<usize>,
+    frequency: Option<String>,
 }
 
 /// One simulation of a `compare` analysis.
@@ -283,6 +287,7 @@ const KEYS: &[(&str, &[&str])] = &[
             "equilibrium",
         ],
     ),
+    ("linear_form", &["frequency"]),
     (
         "compare",
         &[
@@ -326,6 +331,7 @@ impl AnalysisEntry {
         add("runs", !self.runs.is_empty());
         add("state", self.state.is_some());
         add("columns", self.columns.is_some());
+        add("frequency", self.frequency.is_some());
         v
     }
 }
@@ -443,7 +449,7 @@ impl Case {
         &self,
         out: &Path,
         force: bool,
-        progress: &dyn Fn(&str) -> Option<Box<dyn Fn(usize, usize) + Sync>>,
+        progress: crate::analysis::ProgressFactory<'_>,
     ) -> Result<CaseSummary, CaseError> {
         let p = self.path.display().to_string();
         let dir = OutputDir::create(out, force)?;
@@ -712,6 +718,16 @@ impl Case {
                         found.len(),
                         found.iter().copied().fold(f64::INFINITY, f64::min)
                     )
+                }
+                "linear_form" => {
+                    let lf = linear_form(&mut session, a.frequency.as_deref()).map_err(wrap)?;
+                    lf.write(&dir, &name).map_err(wrap)?;
+                    lf.lines
+                        .iter()
+                        .skip(3)
+                        .map(|(n, e)| format!("{n} = {e}"))
+                        .collect::<Vec<_>>()
+                        .join("; ")
                 }
                 "compare" => {
                     if a.runs.is_empty() {

@@ -209,7 +209,12 @@ impl Session {
                 let t = 10.0 * rnd() + 0.1;
                 let f1 = self.compiled.rhs(t, &x, params);
                 let scale = f0.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
-                if (0..n).any(|i| !((f1[i] - f0[i]).abs() <= 1e-12 * scale)) {
+                // a NaN difference counts as a change (`> ` would miss it)
+                if (0..n).any(|i| {
+                    (f1[i] - f0[i]).abs().partial_cmp(&(1e-12 * scale))
+                        != Some(std::cmp::Ordering::Less)
+                        && f1[i] != f0[i]
+                }) {
                     return true;
                 }
             }

@@ -95,7 +95,8 @@ fn lu_factor(a: &mut [f64], piv: &mut [usize], n: usize) -> Result<(), (usize, f
                 p = i;
             }
         }
-        if !(best > 1e-13 * scale) {
+        // NaN pivots count as missing too
+        if best.is_nan() || best <= 1e-13 * scale {
             return Err((k, best));
         }
         piv[k] = p;
@@ -117,8 +118,8 @@ fn lu_factor(a: &mut [f64], piv: &mut [usize], n: usize) -> Result<(), (usize, f
 }
 
 fn lu_solve(a: &[f64], piv: &[usize], n: usize, b: &mut [f64]) {
-    for k in 0..n {
-        b.swap(k, piv[k]);
+    for (k, &p) in piv.iter().enumerate().take(n) {
+        b.swap(k, p);
     }
     for i in 0..n {
         let mut s = b[i];

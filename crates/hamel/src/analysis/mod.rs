@@ -20,6 +20,9 @@ use crate::plot::PlotError;
 use crate::results::OutputError;
 use crate::session::SessionError;
 
+/// Makes a progress callback `(done, total)` for the named analysis, or none (no terminal).
+pub type ProgressFactory<'a> = &'a dyn Fn(&str) -> Option<Box<dyn Fn(usize, usize) + Sync>>;
+
 /// Errors of the analyses.
 #[derive(Debug, thiserror::Error)]
 pub enum AnalysisError {
