@@ -679,6 +679,98 @@ pub fn mathieu_form(
     })
 }
 
+/// The linearised equations of a session printed symbolically: `M`, `C`, `K`; for one degree
+/// of freedom also `omega_eff^2 = K/M` (when `K` does not depend on time) and, given the forcing
+/// frequency, the [`MathieuForm`].
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LinearForm {
+    pub model: String,
+    /// `(name, expression text)` in order: `M`, `C`, `K`, then `omega_eff^2` or `a`, `q`, `mu`.
+    pub lines: Vec<(String, String)>,
+}
+
+/// Linearise the session's equations (about the zero state; the equations of a linear model do
+/// not depend on it) and print them; `frequency` (an expression of the parameters) asks for
+/// the Mathieu form.
+pub fn linear_form(
+    session: &mut Session,
+    frequency: Option<&str>,
+) -> Result<LinearForm, AnalysisError> {
+    let model = session.name().to_string();
+    let bad = |what: String| AnalysisError::BadOption {
+        name: "linear form".into(),
+        value: model.clone(),
+        expected: what,
+    };
+    let ctx = &mut session.ctx;
+    let lin = hamel_mech::linearize::linearize(ctx, &session.eom, &[])
+        .map_err(|e| bad(format!("equations that linearise ({e})")))?;
+    let mut lines = Vec::new();
+    let show = |ctx: &Context, rows: &[Vec<ExprId>]| {
+        rows.iter()
+            .map(|r| {
+                r.iter()
+                    .map(|e| hamel_sym::to_text(ctx, *e))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    lines.push(("M".to_string(), show(ctx, &lin.mass)));
+    lines.push(("C".to_string(), show(ctx, &lin.damping)));
+    lines.push(("K".to_string(), show(ctx, &lin.stiffness)));
+    if lin.mass.len() == 1 {
+        let (m, c, k) = (lin.mass[0][0], lin.damping[0][0], lin.stiffness[0][0]);
+        let t = ctx.symbol("t");
+        match frequency {
+            None => {
+                if ctx.diff(k, t) == Context::ZERO {
+                    let w2 = ctx.div(k, m);
+                    let w2 = ctx.simplify(w2);
+                    lines.push(("omega_eff^2".into(), hamel_sym::to_text(ctx, w2)));
+                }
+            }
+            Some(f) => {
+                let omega = hamel_sym::parse(ctx, f)
+                    .map_err(|e| bad(format!("a frequency expression ({e})")))?;
+                let form = mathieu_form(ctx, m, c, k, t, omega)?;
+                lines.push(("omega".into(), hamel_sym::to_text(ctx, omega)));
+                lines.push(("a".into(), hamel_sym::to_text(ctx, form.a)));
+                lines.push(("q".into(), hamel_sym::to_text(ctx, form.q)));
+                lines.push(("mu".into(), hamel_sym::to_text(ctx, form.mu)));
+            }
+        }
+    }
+    Ok(LinearForm { model, lines })
+}
+
+impl LinearForm {
+    /// `name = expression` per line.
+    pub fn text(&self) -> String {
+        let mut s = format!(
+            "# linearised equations of {}: M x'' + C x' + K x = 0\n",
+            self.model
+        );
+        if self.lines.iter().any(|l| l.0 == "a") {
+            s.push_str(
+                "# Mathieu form in tau = omega t: x'' + 2 mu x' + (a - 2 q cos 2 tau) x = 0\n",
+            );
+        }
+        for (n, e) in &self.lines {
+            s.push_str(&format!("{n} = {e}\n"));
+        }
+        s
+    }
+
+    /// Write `STEM.txt` and `STEM.json`.
+    pub fn write(&self, out: &OutputDir, stem: &str) -> Result<(), AnalysisError> {
+        out.write_text(&format!("{stem}.txt"), &self.text())?;
+        out.write_json(&format!("{stem}.json"), self)?;
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
