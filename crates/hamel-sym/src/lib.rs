@@ -18,11 +18,11 @@ pub mod subs;
 #[doc(hidden)]
 pub mod testing;
 
-pub use expr::{Context, ExprId, Func, Node, SymbolId, SymbolKind};
-pub use number::Number;
 pub use diff::{DiffCache, DiffVar, Differentiator};
 pub use eval::EvalError;
-pub use simplify::TrigReduce;
-pub use subs::Substituter;
+pub use expr::{Context, ExprId, Func, Node, SymbolId, SymbolKind};
+pub use number::Number;
 pub use parse::{parse, parse_with, ParseError, ParseOptions};
 pub use print::{to_latex, to_text};
+pub use simplify::TrigReduce;
+pub use subs::Substituter;

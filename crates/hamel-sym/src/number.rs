@@ -293,9 +293,14 @@ mod tests {
         let r = min.add(Number::int(-1));
         assert!(matches!(r, Number::Float(_)));
         assert!(Number::rational(i128::MIN, -1).is_none());
-        assert_eq!(Number::rational(i128::MIN, 2), Some(Number::int(i128::MIN / 2)));
+        assert_eq!(
+            Number::rational(i128::MIN, 2),
+            Some(Number::int(i128::MIN / 2))
+        );
         let _ = min.mul(min).neg().sub(Number::int(i128::MAX));
-        assert!(matches!(Number::float(f64::NAN), Number::Float(x) if x.to_bits() == f64::NAN.to_bits()));
+        assert!(
+            matches!(Number::float(f64::NAN), Number::Float(x) if x.to_bits() == f64::NAN.to_bits())
+        );
     }
 
     #[test]
