@@ -30,7 +30,7 @@ pub fn run(args: ModesArgs) -> Result<(), Box<dyn Error>> {
         ..ModesSettings::default()
     };
     let rep = modes(&session, &x0, &session.params, &settings)?;
-    if let Some(_) = &args.out.out {
+    if args.out.out.is_some() {
         let path = out_dir(&args.out, session.name(), "modes");
         prepare_parent(&path)?;
         let out = OutputDir::create(&path, args.out.force)?;
@@ -41,8 +41,8 @@ pub fn run(args: ModesArgs) -> Result<(), Box<dyn Error>> {
         println!("{}", serde_json::to_string(&rep.json())?);
     } else {
         println!(
-            "{:>14} {:>14} {:>12} {:>10}  {}",
-            "Re", "Im", "freq [Hz]", "zeta", "stability"
+            "{:>14} {:>14} {:>12} {:>10}  stability",
+            "Re", "Im", "freq [Hz]", "zeta"
         );
         for m in &rep.result.modes {
             println!(
