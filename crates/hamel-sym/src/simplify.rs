@@ -604,8 +604,22 @@ impl Context {
         for key in order {
             let parts = groups.remove(&key).expect("group exists");
             let coeff = self.add_many(parts);
-            let coeff = self.factor_common(coeff);
-            out.push(self.mul(coeff, key));
+            // `-(m1 + m2)*x` rather than `(-m1 - m2)*x` (the sign stays outside the sum only
+            // as a factor of a product, so only when there is a time-dependent part)
+            let negative = key != Context::ONE
+                && matches!(self.node(coeff), Node::Add(_))
+                && self
+                    .terms(coeff)
+                    .into_iter()
+                    .all(|t| self.split_coeff(t).0.is_negative());
+            if negative {
+                let pos = self.neg(coeff);
+                let pos = self.factor_common(pos);
+                out.push(self.mul_many([Context::MINUS_ONE, pos, key]));
+            } else {
+                let coeff = self.factor_common(coeff);
+                out.push(self.mul(coeff, key));
+            }
         }
         self.add_many(out)
     }

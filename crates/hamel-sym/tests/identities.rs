@@ -470,3 +470,8 @@ fn float_constants_and_undefined() {
     let q = c.div(Context::ONE, z);
     assert_eq!(c.simplify(q), Context::UNDEFINED);
 }
+
+#[test]
+fn readable_grouping_keeps_the_sign_outside() {
+    sym!(coords "q"; "simplify(-m1*l*q'^2 - m2*l*q'^2 + k*q)" =>> "-l*(m1 + m2)*q'^2 + k*q");
+}
