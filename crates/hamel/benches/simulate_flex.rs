@@ -119,9 +119,10 @@ fn main() {
 
     println!("flexible body, 8 masses, N = 4 modes (20 states), 10 s, rtol 1e-8, atol 1e-10");
     println!(
-        "derive + compile (Lagrange, from flex-4.toml): {:.3} s; RHS ops after CSE: {}",
+        "derive + compile (Lagrange, from flex-4.toml): {:.3} s; ops after CSE: {} per RHS + {} once per parameter set [SymPy after cse: 18 112]",
         t_load,
-        sys.op_count()
+        sys.op_count(),
+        sys.parameter_op_count()
     );
     println!("one RHS (M, f, LU solve): {rhs_us:.2} us   [peers: PyDy Cython 14.9-22.7 us, lambdify(cse) 594-953 us]");
     println!(

@@ -41,8 +41,13 @@ pub struct CompiledSystem {
     coordinate_names: Vec<String>,
     speed_names: Vec<String>,
     param_names: Vec<String>,
-    /// inputs `[t, q, u, p]`, outputs `[M (n×n row-major), f (n), q' (n)]`
+    /// inputs `[t, q, u, p, h]`, outputs `[M (n×n row-major), f (n), q' (n)]`, where `h` are
+    /// the parameter-only subexpressions, computed once per parameter set by `hoisted`
     rhs: Tape,
+    /// inputs `p`, outputs `h`
+    hoisted: Tape,
+    /// identifies this system's hoisted values in the per-thread cache
+    id: usize,
     /// inputs `[t, q, u, p]`, outputs `[∂f/∂x (n×2n), ∂M/∂x_k for k < 2n (2n·n×n), ∂q'/∂x (n×2n)]`
     jac: Option<Tape>,
     /// inputs `[t, q, u, u', p]`, outputs the constraint forces of prescribed coordinates
@@ -53,6 +58,9 @@ pub struct CompiledSystem {
 }
 
 struct Scratch {
+    /// `(system id, parameters)` whose hoisted values are in `hoist`
+    hoist_key: (usize, Vec<f64>),
+    hoist: Vec<f64>,
     inputs: Vec<f64>,
     work: Vec<f64>,
     out: Vec<f64>,
@@ -63,6 +71,8 @@ struct Scratch {
 
 thread_local! {
     static SCRATCH: RefCell<Scratch> = const { RefCell::new(Scratch {
+        hoist_key: (usize::MAX, Vec::new()),
+        hoist: Vec::new(),
         inputs: Vec::new(),
         work: Vec::new(),
         out: Vec::new(),
@@ -70,6 +80,64 @@ thread_local! {
         piv: Vec::new(),
         tmp: Vec::new(),
     }) };
+}
+
+static NEXT_ID: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Replace the largest subexpressions of `roots` that depend on parameters only by fresh
+/// symbols: returns the rewritten roots, the subexpressions and their symbols. Mass and inertia
+/// combinations (`m1*c1 + m2*c2 + …`) are most of a derived flexible body's arithmetic; they need
+/// computing once per parameter set, not once per right-hand side.
+fn hoist_parameter_parts(
+    ctx: &mut Context,
+    roots: &[ExprId],
+    params: &[ExprId],
+) -> (Vec<ExprId>, Vec<ExprId>, Vec<ExprId>) {
+    use hamel_sym::Node;
+    let order = ctx.topo_order(roots);
+    let mut param_only = vec![false; ctx.len()];
+    for &e in &order {
+        param_only[e.index()] = match ctx.node(e) {
+            Node::Num(_) => true,
+            Node::Sym(_) => params.contains(&e),
+            Node::Undefined => false,
+            _ => ctx.children(e).iter().all(|c| param_only[c.index()]),
+        };
+    }
+    let composite = |ctx: &Context, e: ExprId| !matches!(ctx.node(e), Node::Num(_) | Node::Sym(_));
+    // hoist a parameter-only composite whose parent is not parameter-only (or that is a root)
+    let mut hoist = vec![false; ctx.len()];
+    for &e in &order {
+        if !param_only[e.index()] {
+            for c in ctx.children(e) {
+                if param_only[c.index()] && composite(ctx, c) {
+                    hoist[c.index()] = true;
+                }
+            }
+        }
+    }
+    for &r in roots {
+        if param_only[r.index()] && composite(ctx, r) {
+            hoist[r.index()] = true;
+        }
+    }
+    let tag = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let mut exprs = Vec::new();
+    let mut syms = Vec::new();
+    let mut sym_of = std::collections::HashMap::new();
+    for &e in &order {
+        if hoist[e.index()] {
+            let s = ctx.symbol(&format!("#h{tag}_{}", exprs.len()));
+            exprs.push(e);
+            syms.push(s);
+            sym_of.insert(e, s);
+        }
+    }
+    let rewritten = ctx.map_bottom_up(roots, |ctx, e, kids| match sym_of.get(&e) {
+        Some(&s) => s,
+        None => ctx.rebuild(e, kids),
+    });
+    (rewritten, exprs, syms)
 }
 
 fn ensure(v: &mut Vec<f64>, n: usize) {
@@ -165,7 +233,12 @@ impl CompiledSystem {
         // expanded polynomials (kinetic energies in inertial coordinates) compile to far fewer
         // operations once their common factors are pulled out
         let outputs = ctx.horner_many(&outputs);
-        let rhs = Tape::compile(ctx, &inputs, &outputs).map_err(err)?;
+        let (outputs, hoisted_exprs, hoisted_syms) =
+            hoist_parameter_parts(ctx, &outputs, &eom.parameters);
+        let hoisted = Tape::compile(ctx, &eom.parameters, &hoisted_exprs).map_err(err)?;
+        let mut rhs_inputs = inputs.clone();
+        rhs_inputs.extend_from_slice(&hoisted_syms);
+        let rhs = Tape::compile(ctx, &rhs_inputs, &outputs).map_err(err)?;
 
         let jac = if jacobian {
             let state: Vec<ExprId> = eom
@@ -241,6 +314,8 @@ impl CompiledSystem {
             speed_names: names(&eom.speeds),
             param_names: names(&eom.parameters),
             rhs,
+            hoisted,
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             jac,
             constraints,
             constraint_names,
@@ -283,9 +358,36 @@ impl CompiledSystem {
         self.linear_in_states
     }
 
-    /// Operations per right-hand-side evaluation after CSE (mass matrix, forcing, kinematics).
+    /// Operations per right-hand-side evaluation after CSE (mass matrix, forcing, kinematics),
+    /// not counting the parameter-only part ([`CompiledSystem::parameter_op_count`]).
     pub fn op_count(&self) -> usize {
         self.rhs.op_count()
+    }
+
+    /// Operations of the parameter-only subexpressions, evaluated once per parameter set.
+    pub fn parameter_op_count(&self) -> usize {
+        self.hoisted.op_count()
+    }
+
+    /// Inputs of the right-hand-side tape: `[t, x, p, h(p)]`, with the hoisted values cached
+    /// per thread for the last parameter vector seen.
+    fn fill_rhs_inputs(&self, s: &mut Scratch, t: f64, x: &[f64], p: &[f64]) {
+        if s.hoist_key.0 != self.id || s.hoist_key.1.as_slice() != p {
+            // (a NaN parameter never compares equal: recomputed every call, still correct)
+            s.hoist_key.0 = self.id;
+            s.hoist_key.1.clear();
+            s.hoist_key.1.extend_from_slice(p);
+            ensure(&mut s.work, self.hoisted.work_len());
+            let nh = self.hoisted.num_outputs();
+            ensure(&mut s.hoist, nh);
+            self.hoisted.eval(p, &mut s.work[..], &mut s.hoist[..nh]);
+        }
+        s.inputs.clear();
+        s.inputs.push(t);
+        s.inputs.extend_from_slice(x);
+        s.inputs.extend_from_slice(p);
+        let nh = self.hoisted.num_outputs();
+        s.inputs.extend_from_slice(&s.hoist[..nh]);
     }
 
     fn fill_inputs(&self, inputs: &mut Vec<f64>, t: f64, x: &[f64], p: &[f64]) {
@@ -300,6 +402,7 @@ impl CompiledSystem {
         let n = self.n;
         let mut inputs = Vec::new();
         self.fill_inputs(&mut inputs, t, x, p);
+        inputs.extend(self.hoisted.eval_to_vec(p));
         let mut work = self.rhs.work_buffer();
         let mut out = vec![0.0; self.rhs.num_outputs()];
         self.rhs.eval(&inputs, &mut work, &mut out);
@@ -351,7 +454,7 @@ impl Dynamics for CompiledSystem {
         let n = self.n;
         SCRATCH.with(|s| {
             let s = &mut *s.borrow_mut();
-            self.fill_inputs(&mut s.inputs, t, x, p);
+            self.fill_rhs_inputs(s, t, x, p);
             ensure(&mut s.work, self.rhs.work_len());
             let nout = self.rhs.num_outputs();
             ensure(&mut s.out, nout);
@@ -417,6 +520,8 @@ impl Jacobian for CompiledSystem {
             ensure(&mut s.tmp, nj);
             jt.eval(&s.inputs, &mut s.work[..], &mut s.tmp[..nj]);
             // mass matrix factorisation at this state
+            self.fill_rhs_inputs(s, t, x, p);
+            ensure(&mut s.work, self.rhs.work_len());
             let nout = self.rhs.num_outputs();
             ensure(&mut s.out, nout);
             self.rhs
@@ -585,6 +690,8 @@ mod tests {
         let eom = spring_polar(&mut ctx);
         let sys = CompiledSystem::new(&mut ctx, &eom, true).unwrap();
         assert_eq!(sys.linear_in_states(), Some(false));
+        // k/m is parameter-only: hoisted out of the right-hand side
+        assert!(sys.parameter_op_count() > 0);
         let p = [400.0, 2.0, 1.0];
         let x = [1.2, 0.3, 0.1, 0.7];
         let dx = sys.rhs(0.0, &x, &p);
