@@ -73,19 +73,15 @@ fn behaviour_at_and_just_above_ratio_one() {
     let bc = curve(0.98, 1.06, 5); // 0.98, 1.00, 1.02, 1.04, 1.06
     let th: Vec<f64> = bc.first_unstable.iter().map(|v| v.unwrap()).collect();
     assert!(th[0] > 1.4 && th[1] > 1.4, "{th:?}");
-    assert!(
-        (th[2] - 8f64.mul_add(0.01, 0.0).sqrt()).abs() < 2e-3,
-        "{th:?}"
-    );
-    for i in 2..5 {
+    assert!((th[2] - (8.0f64 * 0.01).sqrt()).abs() < 2e-3, "{th:?}");
+    for (i, &t) in th.iter().enumerate().skip(2) {
         let r = bc.references[0].2[i];
         assert!(
-            (th[i] - r).abs() < 0.01 * r,
-            "rho = {}: {} vs {r}",
-            bc.values[i],
-            th[i]
+            (t - r).abs() < 0.01 * r,
+            "rho = {}: {t} vs {r}",
+            bc.values[i]
         );
-        check_on_mathieu(bc.values[i], th[i]);
+        check_on_mathieu(bc.values[i], t);
     }
     assert!(bc.references[0].2[0].is_nan() && bc.references[0].2[1].is_nan());
     check_on_mathieu(bc.values[1], th[1]);

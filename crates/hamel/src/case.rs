@@ -944,4 +944,94 @@ set = { g = 9.81, Omega = 2.0 }
         assert!(e.contains("vary"), "{e}");
         assert!(!d.join("o").exists());
     }
+
+    /// The composed kinds (compose.rs): a traced chart, a boundary curve with a tie and a
+    /// reference, a comparison and a linear form, all in one coarse case.
+    #[test]
+    fn composed_kinds_run_and_write_their_files() {
+        let d = tmp("composed");
+        let text = r#"
+model = "sprung-pendulum"
+[set]
+rho = 1.1
+theta0 = 0.5
+[prescribe]
+theta = "theta0*sin(sqrt(k/m)/rho*t)"
+[initial]
+r = 1.0
+
+[[analysis]]
+kind = "linear_form"
+name = "form"
+frequency = "sqrt(k/m)/rho"
+
+[[analysis]]
+kind = "boundary_curve"
+name = "curve"
+stability = "floquet"
+over = "rho=1.05:1.15:3"
+vary = "theta0=0.1:1"
+samples = 31
+tie = { zeta = "0.01/rho" }
+reference = { "first order" = "sqrt(4*(rho^2 - 1)/3)" }
+
+[[analysis]]
+kind = "compare"
+name = "cmp"
+state = "r"
+t_end = 2.0
+runs = [ { label = "a", panel = "p", set = { theta0 = 0.3 } }, { label = "b", panel = "p", set = { theta0 = 0.6 } } ]
+"#;
+        let chart = r#"
+model = "mathieu"
+[[analysis]]
+kind = "chart"
+name = "map"
+stability = "floquet"
+x = "q=0:2:5"
+y = "a=-1:5:7"
+trace = "q=0.5:2:3"
+samples = 41
+"#;
+        let case = Case::from_path(&write(&d, chart)).unwrap();
+        case.run(&d.join("c"), false, &|_| None).unwrap();
+        for f in [
+            "map.png",
+            "map.csv",
+            "map-traced.csv",
+            "map-traced-crossings.csv",
+        ] {
+            assert!(d.join("c").join(f).exists(), "{f}");
+        }
+        let case = Case::from_path(&write(&d, text)).unwrap();
+        let sum = case.run(&d.join("o"), false, &|_| None).unwrap();
+        let form = &sum.rows[0].result;
+        assert!(form.contains("a = rho^2 - theta0^2/2"), "{form}");
+        assert!(form.contains("q = theta0^2/4"), "{form}");
+        for f in [
+            "form.txt",
+            "curve.csv",
+            "curve-crossings.csv",
+            "curve.png",
+            "cmp.csv",
+            "cmp.svg",
+        ] {
+            assert!(d.join("o").join(f).exists(), "{f}");
+        }
+        let t = crate::results::Table::read_csv(d.join("o").join("curve.csv")).unwrap();
+        let zeta = &t.get("zeta").unwrap().values;
+        assert!((zeta[0] - 0.01 / 1.05).abs() < 1e-15);
+        // keys of the composed kinds are checked like the others
+        let bad =
+            "model = \"sprung-pendulum\"\n[[analysis]]\nkind = \"boundary\"\ntie = { m = \"1\" }\n";
+        let e = Case::from_path(&write(&d, bad)).unwrap_err().to_string();
+        assert!(e.contains("key `tie` does not apply to `boundary`"), "{e}");
+        let bad = "model = \"sprung-pendulum\"\n[[analysis]]\nkind = \"compare\"\nstate = \"r\"\nt_end = 1.0\n";
+        let case = Case::from_path(&write(&d, bad)).unwrap();
+        let e = case
+            .run(&d.join("o2"), false, &|_| None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("needs `runs`"), "{e}");
+    }
 }

@@ -246,8 +246,11 @@ pub fn boundary_curve(
     })
 }
 
+/// One polyline `(x, y)`.
+type Polyline = (Vec<f64>, Vec<f64>);
+
 /// Split `(x, y)` into runs of finite `y`.
-fn finite_runs(x: &[f64], y: &[f64]) -> Vec<(Vec<f64>, Vec<f64>)> {
+fn finite_runs(x: &[f64], y: &[f64]) -> Vec<Polyline> {
     let mut out: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
     let mut cur: (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
     for (&a, &b) in x.iter().zip(y) {
@@ -378,7 +381,7 @@ impl BoundaryCurve {
             .map(|v| v.unwrap_or(f64::NAN))
             .collect();
         let first_runs = finite_runs(&self.values, &first);
-        let ref_runs: Vec<(String, Vec<(Vec<f64>, Vec<f64>)>)> = self
+        let ref_runs: Vec<(String, Vec<Polyline>)> = self
             .references
             .iter()
             .map(|(n, _, v)| (n.clone(), finite_runs(&self.values, v)))
