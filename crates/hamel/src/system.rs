@@ -11,6 +11,7 @@
 //! coordinate beforehand.
 
 use hamel_mech::EquationsOfMotion;
+use hamel_num::linalg::{LinalgError, Lu};
 use hamel_num::{Dynamics, Jacobian};
 use hamel_sym::compile::{CompileError, Tape};
 use hamel_sym::{Context, ExprId};
@@ -64,8 +65,7 @@ struct Scratch {
     inputs: Vec<f64>,
     work: Vec<f64>,
     out: Vec<f64>,
-    lu: Vec<f64>,
-    piv: Vec<usize>,
+    lu: Option<(usize, Lu)>,
     tmp: Vec<f64>,
 }
 
@@ -76,8 +76,7 @@ thread_local! {
         inputs: Vec::new(),
         work: Vec::new(),
         out: Vec::new(),
-        lu: Vec::new(),
-        piv: Vec::new(),
+        lu: None,
         tmp: Vec::new(),
     }) };
 }
@@ -146,63 +145,12 @@ fn ensure(v: &mut Vec<f64>, n: usize) {
     }
 }
 
-/// LU factorisation with partial pivoting in place (`a` is `n × n` row-major). Returns the
-/// index of the first column without a usable pivot and its magnitude, if any.
-fn lu_factor(a: &mut [f64], piv: &mut [usize], n: usize) -> Result<(), (usize, f64)> {
-    let scale = a[..n * n]
-        .iter()
-        .fold(0.0f64, |m, x| m.max(x.abs()))
-        .max(1e-300);
-    for k in 0..n {
-        let mut p = k;
-        let mut best = a[k * n + k].abs();
-        for i in k + 1..n {
-            let v = a[i * n + k].abs();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        // NaN pivots count as missing too
-        if best.is_nan() || best <= 1e-13 * scale {
-            return Err((k, best));
-        }
-        piv[k] = p;
-        if p != k {
-            for j in 0..n {
-                a.swap(k * n + j, p * n + j);
-            }
-        }
-        let d = a[k * n + k];
-        for i in k + 1..n {
-            let l = a[i * n + k] / d;
-            a[i * n + k] = l;
-            for j in k + 1..n {
-                a[i * n + j] -= l * a[k * n + j];
-            }
-        }
+/// Factor the mass matrix `m` (`n × n`) into the per-thread workspace; `false` when singular.
+fn factor_mass(lu: &mut Option<(usize, Lu)>, n: usize, m: &[f64]) -> bool {
+    if lu.as_ref().map(|l| l.0) != Some(n) {
+        *lu = Some((n, Lu::with_size(n)));
     }
-    Ok(())
-}
-
-fn lu_solve(a: &[f64], piv: &[usize], n: usize, b: &mut [f64]) {
-    for (k, &p) in piv.iter().enumerate().take(n) {
-        b.swap(k, p);
-    }
-    for i in 0..n {
-        let mut s = b[i];
-        for j in 0..i {
-            s -= a[i * n + j] * b[j];
-        }
-        b[i] = s;
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for j in i + 1..n {
-            s -= a[i * n + j] * b[j];
-        }
-        b[i] = s / a[i * n + i];
-    }
+    lu.as_mut().expect("just set").1.factor(&m[..n * n]).is_ok()
 }
 
 impl CompiledSystem {
@@ -369,6 +317,18 @@ impl CompiledSystem {
         self.hoisted.op_count()
     }
 
+    /// Evaluate the right-hand-side tape into `s.out` and factor its mass matrix into `s.lu`;
+    /// `false` when the mass matrix is singular there.
+    fn eval_and_factor(&self, s: &mut Scratch, t: f64, x: &[f64], p: &[f64]) -> bool {
+        self.fill_rhs_inputs(s, t, x, p);
+        ensure(&mut s.work, self.rhs.work_len());
+        let nout = self.rhs.num_outputs();
+        ensure(&mut s.out, nout);
+        self.rhs
+            .eval(&s.inputs, &mut s.work[..], &mut s.out[..nout]);
+        factor_mass(&mut s.lu, self.n, &s.out[..self.n * self.n])
+    }
+
     /// Inputs of the right-hand-side tape: `[t, x, p, h(p)]`, with the hoisted values cached
     /// per thread for the last parameter vector seen.
     fn fill_rhs_inputs(&self, s: &mut Scratch, t: f64, x: &[f64], p: &[f64]) {
@@ -406,8 +366,7 @@ impl CompiledSystem {
         let mut work = self.rhs.work_buffer();
         let mut out = vec![0.0; self.rhs.num_outputs()];
         self.rhs.eval(&inputs, &mut work, &mut out);
-        let mut a = out[..n * n].to_vec();
-        let mut piv = vec![0; n];
+        let a = &out[..n * n];
         // a zero row names its coordinate directly
         for i in 0..n {
             if a[i * n..(i + 1) * n].iter().all(|&v| v == 0.0) {
@@ -418,11 +377,19 @@ impl CompiledSystem {
                 });
             }
         }
-        lu_factor(&mut a, &mut piv, n).map_err(|(k, pivot)| SystemError::SingularMass {
-            model: self.name.clone(),
-            coordinate: self.coordinate_names[k].clone(),
-            pivot,
-        })
+        match Lu::with_size(n).factor(a) {
+            Ok(()) => Ok(()),
+            Err(LinalgError::Singular { column, pivot, .. }) => Err(SystemError::SingularMass {
+                model: self.name.clone(),
+                coordinate: self.coordinate_names[column].clone(),
+                pivot,
+            }),
+            Err(_) => Err(SystemError::SingularMass {
+                model: self.name.clone(),
+                coordinate: self.coordinate_names[0].clone(),
+                pivot: f64::NAN,
+            }),
+        }
     }
 
     /// The generalised forces the prescribed coordinates need at a state (order of
@@ -454,23 +421,13 @@ impl Dynamics for CompiledSystem {
         let n = self.n;
         SCRATCH.with(|s| {
             let s = &mut *s.borrow_mut();
-            self.fill_rhs_inputs(s, t, x, p);
-            ensure(&mut s.work, self.rhs.work_len());
-            let nout = self.rhs.num_outputs();
-            ensure(&mut s.out, nout);
-            self.rhs
-                .eval(&s.inputs, &mut s.work[..], &mut s.out[..nout]);
-            ensure(&mut s.lu, n * n);
-            if s.piv.len() < n {
-                s.piv.resize(n, 0);
-            }
-            s.lu[..n * n].copy_from_slice(&s.out[..n * n]);
+            let regular = self.eval_and_factor(s, t, x, p);
             dx[..n].copy_from_slice(&s.out[n * n + n..n * n + 2 * n]);
             let ud = &mut dx[n..2 * n];
             ud.copy_from_slice(&s.out[n * n..n * n + n]);
-            match lu_factor(&mut s.lu[..n * n], &mut s.piv[..n], n) {
-                Ok(()) => lu_solve(&s.lu[..n * n], &s.piv[..n], n, ud),
-                Err(_) => ud.iter_mut().for_each(|v| *v = f64::NAN),
+            match (&s.lu, regular) {
+                (Some((_, lu)), true) => lu.solve_in_place(ud),
+                _ => ud.iter_mut().for_each(|v| *v = f64::NAN),
             }
         })
     }
@@ -520,18 +477,7 @@ impl Jacobian for CompiledSystem {
             ensure(&mut s.tmp, nj);
             jt.eval(&s.inputs, &mut s.work[..], &mut s.tmp[..nj]);
             // mass matrix factorisation at this state
-            self.fill_rhs_inputs(s, t, x, p);
-            ensure(&mut s.work, self.rhs.work_len());
-            let nout = self.rhs.num_outputs();
-            ensure(&mut s.out, nout);
-            self.rhs
-                .eval(&s.inputs, &mut s.work[..], &mut s.out[..nout]);
-            ensure(&mut s.lu, n * n);
-            if s.piv.len() < n {
-                s.piv.resize(n, 0);
-            }
-            s.lu[..n * n].copy_from_slice(&s.out[..n * n]);
-            let singular = lu_factor(&mut s.lu[..n * n], &mut s.piv[..n], n).is_err();
+            let singular = !self.eval_and_factor(s, t, x, p);
             let ud = &dx[n..];
             let dfdx = &s.tmp[..n * m];
             let dmdx = &s.tmp[n * m..n * m + m * n * n];
@@ -554,7 +500,7 @@ impl Jacobian for CompiledSystem {
                 if singular {
                     col.iter_mut().for_each(|v| *v = f64::NAN);
                 } else {
-                    lu_solve(&s.lu[..n * n], &s.piv[..n], n, &mut col);
+                    s.lu.as_ref().expect("factored").1.solve_in_place(&mut col);
                 }
                 for i in 0..n {
                     jac[(n + i) * m + k] = col[i];
