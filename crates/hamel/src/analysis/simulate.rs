@@ -186,8 +186,20 @@ pub fn simulate(
         ..OdeOptions::default()
     };
     let k = opts.samples;
+    // equally spaced, the ends exact (rounding must not put the last point past t_end)
     let times: Vec<f64> = (0..k)
-        .map(|i| opts.t_start + (opts.t_end - opts.t_start) * i as f64 / (k - 1) as f64)
+        .map(|i| {
+            if i + 1 == k {
+                opts.t_end
+            } else {
+                let v = opts.t_start + (opts.t_end - opts.t_start) * i as f64 / (k - 1) as f64;
+                if opts.t_end > opts.t_start {
+                    v.min(opts.t_end)
+                } else {
+                    v.max(opts.t_end)
+                }
+            }
+        })
         .collect();
     let span = (opts.t_start, opts.t_end);
     let out = Output::At(&times);
@@ -394,6 +406,20 @@ mod tests {
         }
         let j = sim.final_json();
         assert!(j["state"]["r"].is_f64() && j["state"]["r'"].is_f64());
+    }
+
+    /// Output grids whose last point rounds past `t_end` (0.1·k sums) still integrate.
+    #[test]
+    fn awkward_end_times_are_reached_exactly() {
+        let s = Session::load(&ModelSpec::new("sprung-pendulum")).unwrap();
+        let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
+        let p = s.params.clone();
+        for (t_end, samples) in [(0.7, 61), (70.0, 7001), (0.3, 4)] {
+            let mut o = SimulateOptions::until(t_end);
+            o.samples = samples;
+            let sim = simulate(&s, &x0, &p, &o).unwrap();
+            assert_eq!(*sim.t.last().unwrap(), t_end);
+        }
     }
 
     #[test]
