@@ -191,7 +191,8 @@ impl<'c, 'a> MapFigure<'c, 'a> {
         let mut legend = Vec::new();
         for (i, c) in chart.curves.iter().enumerate() {
             check_curve(title, c)?;
-            if !c.name.is_empty() {
+            // curves of one name (the pieces of one traced boundary) share a colour and an entry
+            if !c.name.is_empty() && colour_slot(&chart.curves, i) == i {
                 legend.push(LegendEntry {
                     label: c.name.clone(),
                     colour: overlay(i),
@@ -395,7 +396,8 @@ impl Figure for MapFigure<'_, '_> {
                 line_width: s.line_width + 1,
                 ..s.clone()
             };
-            draw::draw_curve(&mut chart, &pts, overlay(i), curve.kind, &thick)?;
+            let colour = overlay(colour_slot(&c.curves, i));
+            draw::draw_curve(&mut chart, &pts, colour, curve.kind, &thick)?;
         }
         // Re-frame the plotting area over the cells.
         draw::frame(&chart, &main, s)?;
@@ -430,6 +432,15 @@ impl Figure for MapFigure<'_, '_> {
         }
         Ok(())
     }
+}
+
+/// Index of the first curve with the same (non-empty) name as curve `i`: its colour slot.
+fn colour_slot(curves: &[Curve<'_>], i: usize) -> usize {
+    let name = &curves[i].name;
+    if name.is_empty() {
+        return i;
+    }
+    curves.iter().position(|c| &c.name == name).unwrap_or(i)
 }
 
 #[cfg(test)]
