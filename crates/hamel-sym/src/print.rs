@@ -577,9 +577,20 @@ fn latex_name_part(s: &str) -> String {
 fn latex_symbol(name: &str) -> (String, bool) {
     let base = name.trim_end_matches('\'');
     let primes = name.len() - base.len();
-    let (main, sub) = match base.find('_') {
-        Some(0) | None => (base, None),
-        Some(i) => (&base[..i], Some(&base[i + 1..])),
+    // `r0`, `eta1`, `k12`: letters then digits read as a subscript, like `r_0`
+    let digits_at = base
+        .char_indices()
+        .find(|(_, c)| c.is_ascii_digit())
+        .map(|(i, _)| i)
+        .filter(|&i| {
+            i > 0
+                && base[..i].chars().all(|c| c.is_ascii_alphabetic())
+                && base[i..].chars().all(|c| c.is_ascii_digit())
+        });
+    let (main, sub) = match (base.find('_'), digits_at) {
+        (None, Some(i)) => (&base[..i], Some(&base[i..])),
+        (Some(0) | None, _) => (base, None),
+        (Some(i), _) => (&base[..i], Some(&base[i + 1..])),
     };
     let mut main = latex_name_part(main);
     match primes {
