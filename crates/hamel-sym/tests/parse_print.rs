@@ -648,3 +648,19 @@ fn fuzz_corpus_replays() {
     }
     assert!(n >= 10, "corpus too small: {n}");
 }
+
+#[test]
+fn latex_subscripts_trailing_digits() {
+    let mut ctx = Context::new();
+    let e = parse(&mut ctx, "k*(r - r0) + m1*eta12'' + x_1 + k_alpha").unwrap();
+    let l = to_latex(&ctx, e);
+    for want in [
+        "r_{0}",
+        "m_{1}",
+        "\\ddot{\\eta}_{12}",
+        "x_{1}",
+        "k_{\\alpha}",
+    ] {
+        assert!(l.contains(want), "{want} not in {l}");
+    }
+}
