@@ -51,6 +51,21 @@ enum Commands {
 }
 
 fn main() -> ExitCode {
+    // Printing into a closed pipe (`hamel models | head -1`) ends quietly with the status a
+    // SIGPIPE would give, like other command-line tools, instead of a panic message.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let msg = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default_hook(info);
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
         Commands::Expr(args) => expr_cmd::run(args),

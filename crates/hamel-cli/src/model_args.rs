@@ -69,7 +69,23 @@ impl ModelArgs {
 
     /// Load the session and its initial state.
     pub fn load(&self) -> Result<(Session, Vec<f64>), Box<dyn Error>> {
-        let session = Session::load(&self.spec()?)?;
+        self.load_varying(&[])
+    }
+
+    /// As [`ModelArgs::load`], for an analysis that varies `varied` parameters itself: each gets
+    /// the given start value unless `--set` gives one (so a parameter introduced by a
+    /// prescription need not be set just to be swept).
+    pub fn load_varying(
+        &self,
+        varied: &[(&str, f64)],
+    ) -> Result<(Session, Vec<f64>), Box<dyn Error>> {
+        let mut spec = self.spec()?;
+        for (name, v) in varied {
+            if !spec.set.iter().any(|(k, _)| k == name) {
+                spec.set.push((name.to_string(), *v));
+            }
+        }
+        let session = Session::load(&spec)?;
         let initial = parse_assignments("--initial", &self.initial)?;
         let x0 = session.initial_state(&initial)?;
         Ok((session, x0))

@@ -70,7 +70,7 @@ pub struct SweepArgs {
 pub fn run_sweep(args: SweepArgs) -> Result<(), Box<dyn Error>> {
     let kind = kind(&args.analysis)?;
     let (name, range) = parse_range("--vary", &args.vary)?;
-    let (mut session, x0) = args.model.load()?;
+    let (mut session, x0) = args.model.load_varying(&[(&name, range.start)])?;
     session.param_index(&name)?;
     let params = session.params.clone();
     let path = out_dir(&args.out, session.name(), "sweep");
@@ -109,7 +109,7 @@ pub struct BoundaryArgs {
 pub fn run_boundary(args: BoundaryArgs) -> Result<(), Box<dyn Error>> {
     let kind = kind(&args.analysis)?;
     let (name, lo, hi) = parse_interval("--vary", &args.vary)?;
-    let (mut session, x0) = args.model.load()?;
+    let (mut session, x0) = args.model.load_varying(&[(&name, lo)])?;
     session.param_index(&name)?;
     let params = session.params.clone();
     let ev = Evaluator::new(&mut session, &x0, kind, &args.point.settings())?;
@@ -161,7 +161,9 @@ pub fn run_chart(args: ChartArgs) -> Result<(), Box<dyn Error>> {
             format!("--x and --y both vary `{xn}`: choose two different parameters").into(),
         );
     }
-    let (mut session, x0) = args.model.load()?;
+    let (mut session, x0) = args
+        .model
+        .load_varying(&[(&xn, xr.start), (&yn, yr.start)])?;
     session.param_index(&xn)?;
     session.param_index(&yn)?;
     let params = session.params.clone();

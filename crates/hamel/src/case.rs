@@ -238,6 +238,17 @@ impl CaseSummary {
     }
 }
 
+/// A name that becomes a file or folder name: letters, digits, `-`, `_`, `.`, and not `.`/`..`
+/// (so a case cannot write outside its output folder).
+fn is_file_name(name: &str) -> bool {
+    !name.is_empty()
+        && name != "."
+        && name != ".."
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
+}
+
 const KEYS: &[(&str, &[&str])] = &[
     (
         "simulate",
@@ -355,6 +366,15 @@ impl Case {
                 message: "no [[analysis]] entries: nothing to run".into(),
             });
         }
+        if !is_file_name(&case.case_name()) {
+            return Err(CaseError::Parse {
+                path: p,
+                message: format!(
+                    "name `{}` must use letters, digits, '-', '_' or '.' and not be `.` or `..` (it names the output folder)",
+                    case.case_name()
+                ),
+            });
+        }
         let mut names = Vec::new();
         for (i, a) in case.analyses.iter().enumerate() {
             let name = case.entry_name(i);
@@ -385,10 +405,7 @@ impl Case {
                     "two analyses are named `{name}`: give each a unique `name`"
                 )));
             }
-            if !name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
-            {
+            if !is_file_name(&name) {
                 return Err(invalid(format!(
                     "name `{name}` must use letters, digits, '-', '_' or '.' (it names output files)"
                 )));
@@ -926,6 +943,8 @@ set = { g = 9.81, Omega = 2.0 }
             ("model = \"sprung-pendulum\"\n", "no [[analysis]]"),
             ("model = \"sprung-pendulum\"\nbogus = 1\n[[analysis]]\nkind = \"modes\"\n", "bogus"),
             ("model = \"sprung-pendulum\"\n[[analysis]]\nkind = \"dance\"\n", "unknown kind `dance`"),
+            ("name = \"../../victim\"\nmodel = \"sprung-pendulum\"\n[[analysis]]\nkind = \"modes\"\n", "names the output folder"),
+            ("model = \"sprung-pendulum\"\n[[analysis]]\nkind = \"modes\"\nname = \"..\"\n", "must use letters"),
             ("model = \"sprung-pendulum\"\n[[analysis]]\nkind = \"modes\"\nvary = \"k=1:2\"\n", "key `vary` does not apply to `modes`"),
             ("model = \"sprung-pendulum\"\n[[analysis]]\nkind = \"modes\"\n[[analysis]]\nkind = \"modes\"\nname = \"modes-1\"\n", "two analyses are named"),
         ] {

@@ -81,6 +81,13 @@ pub fn parse_range(what: &str, s: &str) -> Result<(String, ParamRange), SpecErro
             format!("COUNT `{}` is not a whole number", parts[2]),
         )
     })?;
+    if count > 1 && start == stop {
+        return Err(err(
+            what,
+            s,
+            "START equals STOP: give a range, or COUNT 1 for one point",
+        ));
+    }
     let r = ParamRange::new(start, stop, count);
     r.validate(name).map_err(|e| err(what, s, e.to_string()))?;
     Ok((name.to_string(), r))
@@ -120,6 +127,8 @@ mod tests {
         assert!(parse_range("--vary", "Omega=0:20:0").is_err());
         assert!(parse_range("--vary", "Omega=0:20").is_err());
         assert!(parse_range("--vary", "Omega=0:20:x").is_err());
+        assert!(parse_range("--vary", "k=100:100:3").is_err());
+        assert!(parse_range("--vary", "k=100:100:1").is_ok());
         assert_eq!(
             parse_interval("--vary", "k=1:2").unwrap(),
             ("k".to_string(), 1.0, 2.0)

@@ -26,7 +26,7 @@ pub enum SystemError {
         #[source]
         source: CompileError,
     },
-    #[error("the mass matrix of `{model}` is singular at the initial state: coordinate `{coordinate}` has no inertia there (pivot {pivot:e})")]
+    #[error("the mass matrix of `{model}` is singular at the initial state: coordinate `{coordinate}` has no inertia there (pivot {pivot:e}); start elsewhere with --initial (e.g. a non-zero radius)")]
     SingularMass {
         model: String,
         coordinate: String,

@@ -81,6 +81,9 @@ pub fn modes(
     }
     let sys = &session.compiled;
     let model = session.name().to_string();
+    // a singular start (r = 0 for a polar coordinate, say) is named, not a NaN residual
+    sys.check_mass_matrix(0.0, x0, params)
+        .map_err(|e| AnalysisError::Session(e.into()))?;
     let x = if settings.equilibrium {
         equilibrium_exact(sys, x0, params, &EquilibriumOptions::default())
             .map_err(|source| AnalysisError::Equilibrium {

@@ -178,6 +178,11 @@ impl<'a> Evaluator<'a> {
         let model = || self.session.name().to_string();
         match self.kind {
             StabilityKind::Modes => {
+                if self.session.varies_in_time(&self.x0, p) {
+                    return Err(AnalysisError::TimeDependent { model: model() });
+                }
+                sys.check_mass_matrix(0.0, &self.x0, p)
+                    .map_err(|e| AnalysisError::Session(e.into()))?;
                 let x = if self.settings.equilibrium && !self.linear {
                     equilibrium_exact(sys, &self.x0, p, &EquilibriumOptions::default())
                         .map_err(|source| AnalysisError::Equilibrium {
@@ -219,7 +224,8 @@ impl<'a> Evaluator<'a> {
                     }),
                     linear_in_states: self.linear,
                     shooting: (!self.linear).then(ShootingOptions::default),
-                    check_period: false,
+                    // a period the user gave must be a period of the equations at this point
+                    check_period: self.settings.period.is_some(),
                     stability_tol: 1e-6,
                 };
                 let r = floquet_with_jacobian(sys, &self.x0, p, &opts).map_err(|source| {
@@ -240,7 +246,9 @@ impl<'a> Evaluator<'a> {
     /// The stability metric (positive = unstable) of a point result.
     pub fn metric(&self, r: &PointResult) -> f64 {
         match r {
-            PointResult::Modes(m) => m.max_growth_rate,
+            // the modal analysis' own marginal band: Re λ within it is neutral, not unstable, so
+            // round-off on an undamped mode (Re λ ~ 1e-16) does not make boundaries
+            PointResult::Modes(m) => m.max_growth_rate - m.tolerance,
             PointResult::Floquet { max_abs, .. } => max_abs.ln() - self.settings.floquet_margin,
         }
     }
@@ -279,8 +287,8 @@ impl<'a> Evaluator<'a> {
                     .copied()
                     .unwrap_or_default();
                 let kind = classify_multiplier(crit.re, crit.im, 1e-4 * crit.abs().max(1.0));
-                // the response frequency of the critical Floquet solution: arg(μ)/T, plus
-                // the frequency of the period itself for a −1 multiplier (period doubling)
+                // the response frequency of the critical Floquet solution: arg(μ)/T (π/T for a
+                // −1 multiplier: period doubling)
                 let w = crit.im.atan2(crit.re).abs() / period;
                 Crossing {
                     kind,
