@@ -63,7 +63,8 @@ fn region_near_ratio_one_is_bounded_by_b1_and_a1() {
         // the region lies entirely above rho = 1
         assert!(c[0].value > 1.0);
     }
-    // at 10 degrees: rho from 1.003797 to 1.011355
+    // regression values computed by hamel (the exact b1/a1 check above is the validation):
+    // at 10 degrees, rho from 1.003797 to 1.011355
     assert!((bc.crossings[2][0].value - 1.003797).abs() < 1e-6);
     assert!((bc.crossings[2][1].value - 1.011355).abs() < 1e-6);
 }

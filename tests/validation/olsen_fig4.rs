@@ -7,6 +7,13 @@
 //! (a) zeta = 0.02; (b) the coefficient of the velocity in normalised time, 2 mu = 0.02;
 //! (c) mu = 0.02; (d) structural damping g = 0.02, viscous equivalent at the response frequency
 //! omega: zeta = g rho/2. Only (b) and (d) reproduce the paper's verdicts.
+//!
+//! What is validation and what is not: the verdicts are the paper's words (stable at 0.53,
+//! unstable at 0.54 and 0.55); which reading matches them is a *finding* fitted to those words
+//! (the `reproduces` flags below record it), not an independent check of the physics. The
+//! independent checks are the first-order closed form of each threshold (0.5 %) and the Floquet
+//! growth against a long time integration (1 %). The six-digit thresholds are regression
+//! values computed by hamel (not published numbers): they guard against silent changes.
 
 use crate::common::{log_multiplier, params, rocked};
 use hamel::analysis::simulate::{simulate, SimulateOptions};
@@ -77,6 +84,7 @@ fn thresholds_of_the_readings() {
         );
         found.push((name, th));
     }
+    // regression values computed by hamel (Floquet boundary, rtol 1e-11), not published:
     // (a) 0.5477, (b) 0.5336, (c) 0.5446, (d) 0.5352 rad (cases/olsen-fig4.toml)
     let want = [0.547699, 0.533552, 0.544568, 0.535240];
     for ((name, th), w) in found.iter().zip(want) {

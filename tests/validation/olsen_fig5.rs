@@ -46,8 +46,10 @@ fn check_on_mathieu(rho: f64, th: f64) {
     assert!(lm.abs() < 1e-6, "rho = {rho}, theta0 = {th}: ln|mu| = {lm}");
 }
 
-/// Olsen's ratios: critical amplitudes 0.9646 rad (55.3 deg) at 1.3 and 1.3035 rad (74.7 deg)
-/// at 1.5 (cases/olsen-fig5.toml), checked on the Mathieu model; they grow monotonically.
+/// At Olsen's ratios 1.3 and 1.5 (his conclusion 2; the paper gives no numbers): hamel's
+/// critical amplitudes 0.9646 rad (55.3 deg) and 1.3035 rad (74.7 deg) are *regression values*
+/// computed by hamel (cases/olsen-fig5.toml); the independent check is that each is a neutral
+/// point of the separate `mathieu` model to 1e-6, and that they grow monotonically.
 #[test]
 fn critical_amplitudes_at_olsens_ratios() {
     let bc = curve(1.1, 1.5, 3);

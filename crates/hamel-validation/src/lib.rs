@@ -1,3 +1,5 @@
-//! Validation suite of hamel against published results; the tests live in
+//! Validation suite of hamel: published results (Abramowitz & Stegun Table 20.1, the paper's
+//! verdicts), closed forms and independent methods, plus a few regression values computed by
+//! hamel and labelled as such; the tests live in
 //! `tests/validation/` at the repository root (one file per figure of the paper reproduced)
 //! and run with `cargo test -p hamel-validation`.
