@@ -758,6 +758,10 @@ impl Builder<'_> {
                 SymbolKind::Parameter => {
                     if self.is_parameter(se) {
                         None
+                    } else if info.name == "pi" {
+                        // the constant π, unless the model declares a parameter of that name
+                        self.introduced.push(se);
+                        None
                     } else if allow == Allow::Motion {
                         self.introduced.push(se);
                         None
@@ -1100,12 +1104,21 @@ impl Model {
             let s = b.ctx.symbol_id(e).expect("symbol");
             let name = b.ctx.symbol_name(s).to_string();
             let value = opts.set.iter().rev().find(|(n, _)| *n == name).map(|x| x.1);
+            let (value, unit, doc) = if name == "pi" {
+                (
+                    value.or(Some(std::f64::consts::PI)),
+                    Some("1".to_string()),
+                    "the constant π",
+                )
+            } else {
+                (value, None, "introduced by a prescribed motion")
+            };
             b.params.push(Parameter {
                 symbol: e,
                 name,
                 value,
-                unit: None,
-                doc: Some("introduced by a prescribed motion".into()),
+                unit,
+                doc: Some(doc.into()),
             });
         }
         for (name, _) in &opts.set {
