@@ -316,6 +316,31 @@ const KEYS: &[(&str, &[&str])] = &[
 ];
 
 impl AnalysisEntry {
+    /// The integration settings of a `simulate` or `compare` entry (`t_end` required).
+    fn simulate_options(&self, kind: &str) -> Result<SimulateOptions, String> {
+        let t_end = self
+            .t_end
+            .ok_or_else(|| format!("`{kind}` needs `t_end` (s)"))?;
+        let mut o = SimulateOptions::until(t_end);
+        if let Some(v) = self.t_start {
+            o.t_start = v;
+        }
+        if let Some(m) = &self.integrator {
+            o.method = OdeMethod::from_name(m)
+                .ok_or_else(|| format!("integrator `{m}`: expected dop853, dopri5 or radau5"))?;
+        }
+        if let Some(v) = self.rtol {
+            o.rtol = v;
+        }
+        if let Some(v) = self.atol {
+            o.atol = v;
+        }
+        if let Some(v) = self.samples {
+            o.samples = v;
+        }
+        Ok(o)
+    }
+
     fn present_keys(&self) -> Vec<&'static str> {
         let mut v = Vec::new();
         let mut add = |k: &'static str, p: bool| {
@@ -533,29 +558,7 @@ impl Case {
             };
             let result = match a.kind.as_str() {
                 "simulate" => {
-                    let t_end = a
-                        .t_end
-                        .ok_or_else(|| invalid("`simulate` needs `t_end` (s)".into()))?;
-                    let mut o = SimulateOptions::until(t_end);
-                    if let Some(v) = a.t_start {
-                        o.t_start = v;
-                    }
-                    if let Some(m) = &a.integrator {
-                        o.method = OdeMethod::from_name(m).ok_or_else(|| {
-                            invalid(format!(
-                                "integrator `{m}`: expected dop853, dopri5 or radau5"
-                            ))
-                        })?;
-                    }
-                    if let Some(v) = a.rtol {
-                        o.rtol = v;
-                    }
-                    if let Some(v) = a.atol {
-                        o.atol = v;
-                    }
-                    if let Some(v) = a.samples {
-                        o.samples = v;
-                    }
+                    let o = a.simulate_options("simulate").map_err(invalid)?;
                     let sim = simulate(&session, &x0, &params, &o).map_err(wrap)?;
                     sim.write(&dir, &name).map_err(wrap)?;
                     let last: Vec<String> = sim
@@ -754,29 +757,7 @@ impl Case {
                         .state
                         .as_deref()
                         .ok_or_else(|| invalid("`compare` needs `state`".into()))?;
-                    let t_end = a
-                        .t_end
-                        .ok_or_else(|| invalid("`compare` needs `t_end` (s)".into()))?;
-                    let mut o = SimulateOptions::until(t_end);
-                    if let Some(v) = a.t_start {
-                        o.t_start = v;
-                    }
-                    if let Some(m) = &a.integrator {
-                        o.method = OdeMethod::from_name(m).ok_or_else(|| {
-                            invalid(format!(
-                                "integrator `{m}`: expected dop853, dopri5 or radau5"
-                            ))
-                        })?;
-                    }
-                    if let Some(v) = a.rtol {
-                        o.rtol = v;
-                    }
-                    if let Some(v) = a.atol {
-                        o.atol = v;
-                    }
-                    if let Some(v) = a.samples {
-                        o.samples = v;
-                    }
+                    let o = a.simulate_options("compare").map_err(invalid)?;
                     let mut runs = Vec::new();
                     for r in &a.runs {
                         let mut su = setup.clone();
