@@ -14,8 +14,10 @@ pub mod linearize;
 pub mod mathieu;
 pub mod modes;
 pub mod ode;
+pub mod random;
 pub mod sweep;
 pub mod test_systems;
 pub mod track;
 
 pub use dynamics::{Dynamics, Jacobian, Periodic};
+pub use random::SplitMix64;
