@@ -16,6 +16,7 @@
 
 pub mod analysis;
 pub mod case;
+pub mod format;
 pub mod period;
 pub mod plot;
 pub mod progress;
