@@ -24,6 +24,23 @@ use hamel::session::Session;
 use hamel_mech::Method;
 use hamel_num::{Dynamics, Jacobian};
 
+/// A model with prescriptions `coordinate = motion` and the values of the parameters they
+/// introduce.
+struct Variant {
+    model: &'static str,
+    prescribe: &'static [(&'static str, &'static str)],
+    set: &'static [(&'static str, f64)],
+}
+/// A motion `t, [a, b] -> (θ, θ', θ'')`.
+type Motion = fn(f64, &[f64; 2]) -> (f64, f64, f64);
+/// The motion's text, the parameter values it needs, the names of `[a, b]`, the motion.
+type MotionCase = (
+    &'static str,
+    &'static [(&'static str, f64)],
+    [&'static str; 2],
+    Motion,
+);
+
 /// Random points per model and method.
 const POINTS: usize = 4;
 
@@ -48,7 +65,7 @@ fn check_model(
 ) -> Vec<Method> {
     let first = load(model, Method::Lagrange, prescribe, set);
     let methods = methods_for(&first);
-    let mut rng = SplitMix64(seed);
+    let mut rng = SplitMix64::new(seed);
     for &method in &methods {
         let mut s = load(model, method, prescribe, set);
         assert!(s.compiled.has_jacobian());
@@ -87,35 +104,41 @@ fn every_builtin_model_with_every_method() {
 
 #[test]
 fn prescribed_variants_with_every_method() {
-    let cases: &[(&str, &[(&str, &str)], &[(&str, f64)])] = &[
-        (
+    let variant = |model, prescribe, set| Variant {
+        model,
+        prescribe,
+        set,
+    };
+    let cases = [
+        variant(
             "sprung-pendulum",
             &[("theta", "Omega*t")],
             &[("Omega", 0.7)],
         ),
-        (
+        variant(
             "sprung-pendulum",
             &[("theta", "theta0*sin(omega*t)")],
             &[("theta0", 0.3), ("omega", 2.0)],
         ),
-        (
+        variant(
             "sprung-pendulum",
             &[("r", "r0 + a*cos(w*t)")],
             &[("a", 0.1), ("w", 3.0)],
         ),
-        (
+        variant(
             "double-pendulum",
             &[("th1", "A*sin(w*t)")],
             &[("A", 0.4), ("w", 1.5)],
         ),
-        (
+        variant(
             "spring-chain",
             &[("x1", "a*sin(W*t)")],
             &[("a", 0.2), ("W", 4.0)],
         ),
     ];
-    for (k, (model, prescribe, set)) in cases.iter().enumerate() {
-        let methods = check_model(model, prescribe, set, 0xface_0000 + k as u64);
+    for (k, v) in cases.iter().enumerate() {
+        let (model, prescribe) = (v.model, v.prescribe);
+        let methods = check_model(model, prescribe, v.set, 0xface_0000 + k as u64);
         assert_eq!(
             methods,
             vec![Method::Lagrange, Method::Whittaker, Method::Olsen],
@@ -169,7 +192,7 @@ impl Jacobian for Wrong<'_> {
 fn a_wrong_right_hand_side_is_caught() {
     for method in [Method::Lagrange, Method::Quasi] {
         let mut s = load("rigid-aircraft", method, &[], &[]);
-        let pt = random_point(&s, &mut SplitMix64(7));
+        let pt = random_point(&s, &mut SplitMix64::new(7));
         let compiled = s.compiled.clone();
         assert!(rhs_mismatches(&mut s, &compiled, &pt).is_empty());
         for i in 0..compiled.nstates() {
@@ -193,7 +216,7 @@ fn a_wrong_right_hand_side_is_caught() {
 #[test]
 fn a_wrong_jacobian_is_caught() {
     let s = load("double-pendulum", Method::Lagrange, &[], &[]);
-    let pt = random_point(&s, &mut SplitMix64(11));
+    let pt = random_point(&s, &mut SplitMix64::new(11));
     let m = s.compiled.nstates();
     let mut jac = vec![0.0; m * m];
     s.compiled.jacobian_into(pt.t, &pt.x, &pt.p, &mut jac);
@@ -223,8 +246,7 @@ fn a_wrong_jacobian_is_caught() {
 /// needs is `Q_θ = m r² θ'' + 2 m r r' θ' + m g r cos θ`.
 #[test]
 fn prescribed_sprung_pendulum_matches_its_closed_form() {
-    type Motion = fn(f64, &[f64; 2]) -> (f64, f64, f64);
-    let cases: [(&str, &[(&str, f64)], [&str; 2], Motion); 2] = [
+    let cases: [MotionCase; 2] = [
         ("Omega*t", &[("Omega", 0.7)], ["Omega", "Omega"], |t, a| {
             (a[0] * t, a[0], 0.0)
         }),
@@ -241,7 +263,7 @@ fn prescribed_sprung_pendulum_matches_its_closed_form() {
             },
         ),
     ];
-    let mut rng = SplitMix64(3);
+    let mut rng = SplitMix64::new(3);
     for (motion, set, motion_params, theta) in cases {
         let s = load(
             "sprung-pendulum",

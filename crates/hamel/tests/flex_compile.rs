@@ -34,7 +34,7 @@ const METHODS: [Method; 3] = [Method::Lagrange, Method::Whittaker, Method::Quasi
 #[test]
 fn flex_bodies_compiled_rhs_and_jacobian_against_the_tree() {
     for n in [1, 2] {
-        let mut rng = SplitMix64(0xf1e8 + n as u64);
+        let mut rng = SplitMix64::new(0xf1e8 + n as u64);
         for method in METHODS {
             let mut s = load(&flex(n), method, &[], &[]);
             assert!(
@@ -70,7 +70,7 @@ fn flex_body_methods_agree() {
             assert_eq!(s.compiled.state_names(), names, "same speeds (no [quasi])");
             assert_eq!(s.compiled.param_names(), sessions[0].compiled.param_names());
         }
-        let mut rng = SplitMix64(0xa9e + n as u64);
+        let mut rng = SplitMix64::new(0xa9e + n as u64);
         for _ in 0..10 {
             let pt = random_point(&sessions[0], &mut rng);
             let reference = sessions[0].compiled.rhs(pt.t, &pt.x, &pt.p);
@@ -97,7 +97,7 @@ fn undamped_flex_body_conserves_energy() {
     for n in [1, 2] {
         let mut s = load(&flex(n), Method::Lagrange, &[], &[]);
         assert!(!s.is_time_dependent());
-        let mut rng = SplitMix64(0xe4e + n as u64);
+        let mut rng = SplitMix64::new(0xe4e + n as u64);
         let pt = random_point(&s, &mut rng);
         // T and V as the model file gives them, evaluated by the tree evaluator
         let energy = |s: &mut hamel::session::Session, x: &[f64]| -> (f64, f64) {

@@ -19,6 +19,7 @@
 
 use hamel::session::{ModelSpec, Session};
 use hamel_mech::Method;
+pub use hamel_num::random::SplitMix64;
 use hamel_num::{Dynamics, Jacobian};
 use hamel_sym::{ExprId, SymbolId};
 use std::collections::HashMap;
@@ -33,24 +34,9 @@ pub const JAC_TOL: f64 = 1e-6;
 /// Relative finite-difference step.
 pub const FD_STEP: f64 = 1e-5;
 
-/// Deterministic pseudo-random numbers (SplitMix64, Steele, Lea & Flood, OOPSLA 2014).
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// Next value uniform in `[0, 1)`.
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Next value uniform in `[lo, hi)`.
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
+/// `error ≤ tolerance`, false for NaN.
+fn within(error: f64, tolerance: f64) -> bool {
+    error <= tolerance
 }
 
 /// A point to check at: time (s), state `[q, u]` and parameters in the order of
@@ -126,10 +112,10 @@ fn values(s: &mut Session, pt: &Point, ud: Option<&[f64]>) -> HashMap<SymbolId, 
         m.insert(sid(e), pt.p[k]);
     }
     if let Some(ud) = ud {
-        for i in 0..n {
+        for (i, &v) in ud.iter().enumerate() {
             let u = s.ctx.symbol_id(s.eom.speeds[i]).expect("a symbol");
             let d = s.ctx.derivative_of_symbol(u, 1);
-            m.insert(s.ctx.symbol_id(d).expect("a symbol"), ud[i]);
+            m.insert(s.ctx.symbol_id(d).expect("a symbol"), v);
         }
     }
     m
@@ -166,7 +152,7 @@ pub fn rhs_mismatches(s: &mut Session, rhs: &dyn Dynamics, pt: &Point) -> Vec<St
             .map(|j| (m[i * n + j] * dx[n + j]).abs())
             .sum::<f64>()
             + f[i].abs();
-        if !(res[i].abs() <= RHS_TOL * scale.max(f64::MIN_POSITIVE)) {
+        if !within(res[i].abs(), RHS_TOL * scale.max(f64::MIN_POSITIVE)) {
             bad.push(format!(
                 "{} ({}): residual of the `{}` equation {:e} with terms of size {scale:e} at {pt:?}",
                 s.name(),
@@ -176,7 +162,7 @@ pub fn rhs_mismatches(s: &mut Session, rhs: &dyn Dynamics, pt: &Point) -> Vec<St
             ));
         }
         let kscale = kin[i].abs().max(speed_scale);
-        if !((dx[i] - kin[i]).abs() <= RHS_TOL * kscale) {
+        if !within((dx[i] - kin[i]).abs(), RHS_TOL * kscale) {
             bad.push(format!(
                 "{} ({}): compiled {} = {} but the kinematics give {} at {pt:?}",
                 s.name(),
@@ -202,7 +188,7 @@ pub fn constraint_mismatches(s: &mut Session, pt: &Point) -> Vec<String> {
     let tree = tree_eval(s, &exprs, &vals);
     let mut bad = Vec::new();
     for (k, (c, e)) in compiled.iter().zip(&tree).enumerate() {
-        if !((c - e).abs() <= RHS_TOL * (1.0 + e.abs())) {
+        if !within((c - e).abs(), RHS_TOL * (1.0 + e.abs())) {
             bad.push(format!(
                 "{}: constraint force {} compiled {c} vs tree {e} at {pt:?}",
                 s.name(),
@@ -239,7 +225,7 @@ pub fn jacobian_mismatches(label: &str, sys: &dyn Jacobian, pt: &Point) -> Vec<S
         let row_max = row.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for k in 0..m {
             let (e, d) = (jac[i * m + k], fd[i * m + k]);
-            if !((e - d).abs() <= JAC_TOL * (e.abs() + row_max)) {
+            if !within((e - d).abs(), JAC_TOL * (e.abs() + row_max)) {
                 bad.push(format!(
                     "{label}: ∂({})'/∂{} exact {e:e}, central differences {d:e} at {pt:?}",
                     names[i], names[k]
