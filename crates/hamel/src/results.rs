@@ -8,6 +8,14 @@
 //!   `force` the old folder is replaced only once the new one is complete.
 //! * Every file is written atomically ([`write_file_atomic`]): to a temporary file in the
 //!   same folder, synced, then renamed over the target.
+//! * Left-over partial folders of runs that were killed (Ctrl-C, `kill`, a power cut: there
+//!   is no signal handler, so nothing removes them at that moment) are removed by the next
+//!   [`OutputDir::create`] of the same name, once their process is gone (see there).
+//! * [`OutputDir::finish_partial`] keeps what was written when a later step failed: the
+//!   folder appears with a `FAILED.txt` naming each failure.
+//! * CSV files begin with their header line (`t [s],theta [rad]`), so `pandas.read_csv`
+//!   reads them as they are; a table's notes (model, citation, settings) go to a sidecar
+//!   `NAME.csv.meta.json` ([`csv_meta_path`]).
 //! * CSV numbers use a shortest round-trip form (Rust's `{}` or `{:e}` for f64, whichever
 //!   is plain), so `parse::<f64>()` gives back the exact value; `NaN`, `inf` and `-inf`
 //!   are written as such.
@@ -23,7 +31,9 @@
 //! out.write_csv("response.csv", &table)?;
 //! out.write_json("summary.json", &[("flutter_speed_m_s", 23.4)])?;
 //! let dir = out.finish()?; // the folder appears only now
-//! assert!(std::fs::read_to_string(dir.join("response.csv"))?.contains("t [s],theta [rad]"));
+//! assert!(std::fs::read_to_string(dir.join("response.csv"))?.starts_with("t [s],theta [rad]\n"));
+//! let back = Table::read_csv(dir.join("response.csv"))?; // notes from response.csv.meta.json
+//! assert_eq!(back.comments, ["free response, U = 20 m/s"]);
 //! # std::fs::remove_dir_all(&dir)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -147,6 +157,14 @@ impl OutputDir {
     /// Start a new output folder at `path`. Fails with [`OutputError::AlreadyExists`] if
     /// `path` exists and `force` is false; with `force` an existing folder is replaced, but
     /// only by [`finish`](Self::finish). The parent folder must exist.
+    ///
+    /// Stale partial folders of the same name (`.NAME.partial-PID` or
+    /// `.NAME.partial-PID-N`, left by a killed run) are removed first when their process is
+    /// gone: on Linux when `/proc/PID` does not exist; elsewhere (or without `/proc`) only
+    /// when older than a day ([`STALE_PARTIAL_AGE`]). A partial folder of a live process
+    /// (including this one) is never touched. On a folder shared between machines a
+    /// process id names a process of the machine that checks, so run on one machine at a
+    /// time per output folder.
     pub fn create(path: impl AsRef<Path>, force: bool) -> Result<Self, OutputError> {
         let final_path = path.as_ref().to_path_buf();
         let name = final_path
@@ -158,9 +176,12 @@ impl OutputDir {
             .to_string_lossy()
             .into_owned();
         check_existing(&final_path, force)?;
-        let partial = final_path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+        remove_stale_partials(&final_path, &name)?;
+        let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+        let partial =
+            final_path.with_file_name(format!(".{name}.partial-{}-{n}", std::process::id()));
         if partial.exists() {
-            // Left by an earlier crashed run of a process with the same id.
+            // Left by an earlier killed run of a process with the same id (ids are reused).
             fs::remove_dir_all(&partial).map_err(io_err("remove stale folder", &partial))?;
         }
         fs::create_dir(&partial).map_err(io_err("create folder", &partial))?;
@@ -232,13 +253,43 @@ impl OutputDir {
         Ok(path)
     }
 
-    /// Write `table` as CSV (see [`Table::to_csv`]).
+    /// Write `table` as CSV (see [`Table::to_csv`]: the header is the first line) and, when
+    /// the table has notes, the sidecar `NAME.meta.json` next to it (see [`csv_meta_path`]
+    /// and [`Table::meta_json`]). Returns the CSV's path.
     pub fn write_csv(&self, name: &str, table: &Table) -> Result<PathBuf, OutputError> {
         let path = self.file_path(name)?;
         let text = table.to_csv().map_err(|message| OutputError::Table {
             path: path.clone(),
             message,
         })?;
+        let meta = csv_meta_path(&path);
+        if table.comments.is_empty() {
+            // no notes: no sidecar (nor one left from an earlier table of that name)
+            match fs::remove_file(&meta) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(OutputError::Io {
+                        action: "remove old sidecar",
+                        path: meta,
+                        source: e,
+                    })
+                }
+                _ => {}
+            }
+        } else {
+            let file = path
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let mut json =
+                serde_json::to_string_pretty(&table.meta_json(&file)).map_err(|source| {
+                    OutputError::Json {
+                        path: meta.clone(),
+                        source,
+                    }
+                })?;
+            json.push('\n');
+            write_file_atomic(&meta, json.as_bytes())?;
+        }
         write_file_atomic(&path, text.as_bytes())?;
         Ok(path)
     }
@@ -270,6 +321,105 @@ impl OutputDir {
         }
         Ok(self.final_path.clone())
     }
+
+    /// Finish the folder with what was written although some steps failed: writes
+    /// [`FAILED_MARKER`] (`FAILED.txt`) listing each `(step, error)` of `failures`, then
+    /// moves the folder into place as [`finish`](Self::finish) does (an existing folder is
+    /// still replaced only with `force`). With no failures this is `finish`. The caller
+    /// still exits non-zero, and may list the failures in its own summary too.
+    pub fn finish_partial(self, failures: &[(String, String)]) -> Result<PathBuf, OutputError> {
+        if !failures.is_empty() {
+            self.write_text(FAILED_MARKER, &failed_text(failures))?;
+        }
+        self.finish()
+    }
+}
+
+/// The text of `FAILED.txt`: one paragraph per failed step.
+fn failed_text(failures: &[(String, String)]) -> String {
+    let mut text = format!(
+        "{} step(s) failed; every other file in this folder is complete.\n",
+        failures.len()
+    );
+    for (step, error) in failures {
+        let _ = write!(text, "\n{step}: failed\n");
+        for line in error.lines() {
+            let _ = writeln!(text, "    {line}");
+        }
+    }
+    text
+}
+
+/// Name of the marker file [`OutputDir::finish_partial`] writes.
+pub const FAILED_MARKER: &str = "FAILED.txt";
+
+/// Age after which a partial folder is stale when its process cannot be checked (no
+/// `/proc`): one day.
+pub const STALE_PARTIAL_AGE: std::time::Duration = std::time::Duration::from_secs(24 * 3600);
+
+/// Whether process `pid` is alive: `Some` where that can be told (Linux with `/proc`),
+/// `None` otherwise.
+fn process_alive(pid: u32) -> Option<bool> {
+    if cfg!(target_os = "linux") && Path::new("/proc/self").exists() {
+        Some(pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists())
+    } else if pid == std::process::id() {
+        Some(true)
+    } else {
+        None
+    }
+}
+
+/// The process id in a partial folder's name `.NAME.partial-PID[-N]`, if it is one of
+/// `name`'s.
+fn partial_pid(entry: &str, name: &str) -> Option<u32> {
+    let rest = entry.strip_prefix(&format!(".{name}.partial-"))?;
+    let pid = rest.split_once('-').map_or(rest, |(p, _)| p);
+    let tail_ok = rest
+        .split_once('-')
+        .is_none_or(|(_, n)| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+    if tail_ok && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) {
+        pid.parse().ok()
+    } else {
+        None
+    }
+}
+
+/// Remove the stale partial folders of output folder `name` next to `final_path` (see
+/// [`OutputDir::create`]); returns the folders removed.
+fn remove_stale_partials(final_path: &Path, name: &str) -> Result<Vec<PathBuf>, OutputError> {
+    let parent = match final_path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let Ok(entries) = fs::read_dir(&parent) else {
+        // A missing parent is reported by create_dir with its path.
+        return Ok(Vec::new());
+    };
+    let mut removed = Vec::new();
+    for entry in entries.flatten() {
+        let file_name = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = partial_pid(&file_name, name) else {
+            continue;
+        };
+        let path = entry.path();
+        let is_dir = fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir());
+        if !is_dir {
+            continue;
+        }
+        let stale = match process_alive(pid) {
+            Some(alive) => !alive,
+            None => fs::symlink_metadata(&path)
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .is_some_and(|age| age > STALE_PARTIAL_AGE),
+        };
+        if stale {
+            fs::remove_dir_all(&path).map_err(io_err("remove stale partial folder", &path))?;
+            removed.push(path);
+        }
+    }
+    Ok(removed)
 }
 
 fn check_existing(path: &Path, force: bool) -> Result<(), OutputError> {
@@ -298,6 +448,17 @@ impl Drop for OutputDir {
     }
 }
 
+/// The sidecar of a CSV file: `NAME.csv` → `NAME.csv.meta.json`, holding the table's notes
+/// (model, citation, settings) and its columns with units (see [`Table::meta_json`]).
+pub fn csv_meta_path(csv: &Path) -> PathBuf {
+    let mut name = csv
+        .file_name()
+        .map(|f| f.to_os_string())
+        .unwrap_or_default();
+    name.push(".meta.json");
+    csv.with_file_name(name)
+}
+
 /// One named column of numbers with its unit.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Column {
@@ -319,9 +480,10 @@ impl Column {
         }
     }
 
-    /// The CSV header cell: `name [unit]`, or `name` when the unit is empty.
+    /// The CSV header cell: `name [unit]`, or `name` alone when dimensionless (unit `""`,
+    /// `"1"` or `"-"`).
     pub fn header(&self) -> String {
-        if self.unit.is_empty() {
+        if crate::format::is_dimensionless(&self.unit) {
             self.name.clone()
         } else {
             format!("{} [{}]", self.name, self.unit)
@@ -329,11 +491,14 @@ impl Column {
     }
 }
 
-/// A table of equal-length numeric columns, written as CSV with `# ` comment lines first
-/// (for provenance: model, citation, settings), then the header, then one row per sample.
+/// A table of equal-length numeric columns, written as CSV: the header first (so
+/// `pandas.read_csv` needs no options), then one row per sample. Its notes (provenance:
+/// model, citation, settings) go to the sidecar `NAME.csv.meta.json`.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Table {
-    /// Comment lines written before the header, each prefixed with `# `.
+    /// Notes on the table (model, citation, settings), written to the sidecar
+    /// `NAME.csv.meta.json` by [`OutputDir::write_csv`]; read back from it, or from the
+    /// `# ` lines that CSV files of earlier versions began with.
     pub comments: Vec<String>,
     /// The columns, all of one length.
     pub columns: Vec<Column>,
@@ -397,7 +562,39 @@ impl Table {
         self.columns.iter().find(|c| c.name == name)
     }
 
-    /// The CSV text. Errors (as a message) if the columns differ in length.
+    /// The sidecar content for CSV file `file`: `{"csv", "notes", "columns": [{"name",
+    /// "unit", "header"}], "rows"}`.
+    pub fn meta_json(&self, file: &str) -> serde_json::Value {
+        let notes: Vec<&str> = self.comments.iter().flat_map(|c| c.lines()).collect();
+        let columns: Vec<serde_json::Value> = self
+            .columns
+            .iter()
+            .map(|c| serde_json::json!({"name": c.name, "unit": c.unit, "header": c.header()}))
+            .collect();
+        serde_json::json!({
+            "csv": file,
+            "notes": notes,
+            "columns": columns,
+            "rows": self.rows(),
+        })
+    }
+
+    /// The CSV text with the notes as leading `# ` lines, as earlier versions wrote it
+    /// (read by [`from_csv`](Self::from_csv); pandas then needs `comment='#'`).
+    pub fn to_csv_with_comments(&self) -> Result<String, String> {
+        let mut out = String::new();
+        for line in &self.comments {
+            for l in line.lines() {
+                let _ = writeln!(out, "# {l}");
+            }
+        }
+        out.push_str(&self.to_csv()?);
+        Ok(out)
+    }
+
+    /// The CSV text: the header line first (`name [unit]` cells), then the rows; the notes
+    /// are not included (they go to the sidecar, see [`OutputDir::write_csv`]). Errors (as
+    /// a message) if the columns differ in length.
     pub fn to_csv(&self) -> Result<String, String> {
         let rows = self.rows();
         if let Some(c) = self.columns.iter().find(|c| c.values.len() != rows) {
@@ -409,11 +606,6 @@ impl Table {
             ));
         }
         let mut out = String::new();
-        for line in &self.comments {
-            for l in line.lines() {
-                let _ = writeln!(out, "# {l}");
-            }
-        }
         let header: Vec<String> = self
             .columns
             .iter()
@@ -432,8 +624,10 @@ impl Table {
         Ok(out)
     }
 
-    /// Parse CSV text as written by [`to_csv`](Self::to_csv): `#` comment lines, a header of
-    /// `name [unit]` cells, then numeric rows. Blank lines are ignored.
+    /// Parse CSV text as written by [`to_csv`](Self::to_csv) or
+    /// [`to_csv_with_comments`](Self::to_csv_with_comments): optional `#` comment lines
+    /// (kept as notes), a header of `name [unit]` cells, then numeric rows. Blank lines are
+    /// ignored.
     pub fn from_csv(text: &str) -> Result<Self, String> {
         let mut table = Table::new();
         let mut header_seen = false;
@@ -490,14 +684,49 @@ impl Table {
         Ok(table)
     }
 
-    /// Read a CSV file written by [`to_csv`](Self::to_csv) (see [`from_csv`](Self::from_csv)).
+    /// Read a CSV file written by [`OutputDir::write_csv`] (see
+    /// [`from_csv`](Self::from_csv)), with its notes from the sidecar `NAME.csv.meta.json`
+    /// when there is one; files of earlier versions (notes as `#` lines) read the same.
     pub fn read_csv(path: impl AsRef<Path>) -> Result<Self, OutputError> {
         let path = path.as_ref();
         let text = fs::read_to_string(path).map_err(io_err("read", path))?;
-        Self::from_csv(&text).map_err(|message| OutputError::Table {
+        let mut table = Self::from_csv(&text).map_err(|message| OutputError::Table {
             path: path.to_path_buf(),
             message,
-        })
+        })?;
+        let meta = csv_meta_path(path);
+        match fs::read_to_string(&meta) {
+            Ok(json) => {
+                let value: serde_json::Value =
+                    serde_json::from_str(&json).map_err(|source| OutputError::Json {
+                        path: meta.clone(),
+                        source,
+                    })?;
+                let notes = value
+                    .get("notes")
+                    .and_then(|n| n.as_array())
+                    .ok_or_else(|| OutputError::Table {
+                        path: meta.clone(),
+                        message: "expected a \"notes\" list of strings".into(),
+                    })?;
+                for n in notes {
+                    let line = n.as_str().ok_or_else(|| OutputError::Table {
+                        path: meta.clone(),
+                        message: format!("note {n} is not a string"),
+                    })?;
+                    table.comments.push(line.to_string());
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(source) => {
+                return Err(OutputError::Io {
+                    action: "read",
+                    path: meta,
+                    source,
+                })
+            }
+        }
+        Ok(table)
     }
 
     /// The table as a LaTeX `tabular` (booktabs rules), numbers printed with `digits`
@@ -649,16 +878,161 @@ pub(crate) mod tests {
             .column("pitch, rate", "rad/s", values.iter().map(|v| -v).collect())
             .column("mode", "", vec![1.0; values.len()]);
         let csv = table.to_csv().unwrap();
-        assert!(csv
+        assert!(
+            csv.starts_with("t [s],\"pitch, rate [rad/s]\",mode\n"),
+            "{csv}"
+        );
+        let old = table.to_csv_with_comments().unwrap();
+        assert!(old
             .starts_with("# case: pitch-plunge, Theodorsen\nt [s],\"pitch, rate [rad/s]\",mode\n"));
-        let back = Table::from_csv(&csv).unwrap();
-        assert_eq!(back.comments, table.comments);
-        for (a, b) in back.columns.iter().zip(&table.columns) {
-            assert_eq!(a.name, b.name);
-            assert_eq!(a.unit, b.unit);
-            let bits = |c: &Column| c.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(a), bits(b));
+        for (text, notes) in [(&csv, vec![]), (&old, table.comments.clone())] {
+            let back = Table::from_csv(text).unwrap();
+            assert_eq!(back.comments, notes);
+            for (a, b) in back.columns.iter().zip(&table.columns) {
+                assert_eq!(a.name, b.name);
+                assert_eq!(a.unit, b.unit);
+                let bits = |c: &Column| c.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(a), bits(b));
+            }
         }
+    }
+
+    #[test]
+    fn written_csv_starts_with_its_header_and_notes_go_to_a_sidecar() {
+        // issue 9 item 14: `pandas.read_csv` without `comment='#'`.
+        let path = unique_temp_path("csv");
+        let out = OutputDir::create(&path, false).unwrap();
+        let table = Table::new()
+            .comment("sweep of U\nmodel: pitch-plunge")
+            .column("U", "m/s", vec![1.0, 2.0])
+            .column("zeta", "1", vec![0.02, -0.01]);
+        let csv = out.write_csv("sweep.csv", &table).unwrap();
+        let bare = Table::new().column("x", "m", vec![0.5]);
+        out.write_csv("bare.csv", &bare).unwrap();
+        let dir = out.finish().unwrap();
+        let text = fs::read_to_string(dir.join("sweep.csv")).unwrap();
+        assert_eq!(text.lines().next(), Some("U [m/s],zeta"), "{text}");
+        assert_eq!(text, "U [m/s],zeta\n1,0.02\n2,-0.01\n");
+        assert!(csv.ends_with("sweep.csv"));
+        let meta: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(dir.join("sweep.csv.meta.json")).unwrap())
+                .unwrap();
+        assert_eq!(meta["csv"], "sweep.csv");
+        assert_eq!(meta["notes"][1], "model: pitch-plunge");
+        assert_eq!(meta["columns"][0]["header"], "U [m/s]");
+        assert_eq!(meta["columns"][1]["unit"], "1");
+        assert_eq!(meta["rows"], 2);
+        assert!(!dir.join("bare.csv.meta.json").exists());
+        // read back with the notes, from the sidecar
+        let back = Table::read_csv(dir.join("sweep.csv")).unwrap();
+        assert_eq!(back.comments, ["sweep of U", "model: pitch-plunge"]);
+        assert_eq!(back.get("zeta").unwrap().values, vec![0.02, -0.01]);
+        // a CSV of an earlier version (`#` lines, no sidecar) reads the same
+        let old = dir.join("old.csv");
+        fs::write(&old, table.to_csv_with_comments().unwrap()).unwrap();
+        let back_old = Table::read_csv(&old).unwrap();
+        assert_eq!(back_old.comments, back.comments);
+        assert_eq!(back_old.columns, back.columns);
+        // a broken sidecar is an error naming it
+        fs::write(dir.join("bare.csv.meta.json"), "{\"notes\": 3}").unwrap();
+        let e = Table::read_csv(dir.join("bare.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bare.csv.meta.json") && e.contains("notes"),
+            "{e}"
+        );
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn stale_partial_folders_of_dead_processes_are_removed() {
+        // issue 9 item 6: a killed `hamel run` leaves `.NAME.partial-PID/`.
+        let path = unique_temp_path("stale");
+        let parent = path.parent().unwrap();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        // A process id no process can have: above the kernel's limit.
+        let pid_max: u32 = fs::read_to_string("/proc/sys/kernel/pid_max")
+            .ok()
+            .and_then(|s| s.trim().parse().ok())
+            .unwrap_or(4_194_304);
+        let dead = parent.join(format!(".{name}.partial-{}", pid_max + 1));
+        let dead_new_form = parent.join(format!(".{name}.partial-{}-7", pid_max + 2));
+        let mine = parent.join(format!(".{name}.partial-{}-999999", std::process::id()));
+        let other_name = parent.join(format!(".{name}x.partial-{}", pid_max + 1));
+        let not_a_pid = parent.join(format!(".{name}.partial-abc"));
+        for d in [&dead, &dead_new_form, &mine, &other_name, &not_a_pid] {
+            fs::create_dir(d).unwrap();
+            fs::write(d.join("half.csv"), "t [s]\n0\n").unwrap();
+        }
+        let out = OutputDir::create(&path, false).unwrap();
+        if cfg!(target_os = "linux") && Path::new("/proc/self").exists() {
+            assert!(
+                !dead.exists(),
+                "stale partial folder of a dead process kept"
+            );
+            assert!(!dead_new_form.exists());
+        } else {
+            // elsewhere only folders older than a day go; these are new
+            assert!(dead.exists() && dead_new_form.exists());
+        }
+        assert!(mine.exists(), "partial folder of a live process removed");
+        assert!(other_name.exists() && not_a_pid.exists());
+        out.write_text("a.txt", "a").unwrap();
+        let done = out.finish().unwrap();
+        assert!(mine.exists(), "finish must not touch other partial folders");
+        for d in [&dead, &dead_new_form, &mine, &other_name, &not_a_pid] {
+            let _ = fs::remove_dir_all(d);
+        }
+        fs::remove_dir_all(&done).unwrap();
+        // two unfinished folders of one name in one process do not clash
+        let a = OutputDir::create(&path, false).unwrap();
+        let b = OutputDir::create(&path, false).unwrap();
+        a.write_text("a.txt", "a").unwrap();
+        b.write_text("b.txt", "b").unwrap();
+        assert_ne!(a.file_path("x").unwrap(), b.file_path("x").unwrap());
+        drop(a);
+        assert!(b.file_path("b.txt").unwrap().exists());
+        drop(b);
+        assert!(leftovers(parent, &name).is_empty());
+        assert_eq!(partial_pid(&format!(".{name}.partial-12"), &name), Some(12));
+        assert_eq!(
+            partial_pid(&format!(".{name}.partial-12-3"), &name),
+            Some(12)
+        );
+        assert_eq!(partial_pid(&format!(".{name}.partial-12-"), &name), None);
+        assert_eq!(partial_pid(&format!(".{name}.partial-"), &name), None);
+    }
+
+    #[test]
+    fn finish_partial_keeps_finished_results_and_marks_the_failure() {
+        // issue 9 item 7: one failing analysis no longer discards the finished ones.
+        let path = unique_temp_path("partial");
+        let out = OutputDir::create(&path, false).unwrap();
+        out.write_text("modes.json", "{}").unwrap();
+        let failures = vec![(
+            "simulate-2".to_string(),
+            "step size underflow at t = 3.2 s\nstate diverged".to_string(),
+        )];
+        let done = out.finish_partial(&failures).unwrap();
+        assert_eq!(done, path);
+        assert_eq!(fs::read_to_string(path.join("modes.json")).unwrap(), "{}");
+        let marker = fs::read_to_string(path.join(FAILED_MARKER)).unwrap();
+        assert!(marker.starts_with("1 step(s) failed"), "{marker}");
+        assert!(
+            marker.contains(
+                "simulate-2: failed\n    step size underflow at t = 3.2 s\n    state diverged\n"
+            ),
+            "{marker}"
+        );
+        // still never over an existing folder without force
+        let again = OutputDir::create(&path, false);
+        assert!(matches!(again, Err(OutputError::AlreadyExists { .. })));
+        let out = OutputDir::create(&path, true).unwrap();
+        out.write_text("modes.json", "{\"new\": 1}").unwrap();
+        out.finish_partial(&[]).unwrap();
+        assert!(!path.join(FAILED_MARKER).exists(), "no failures, no marker");
+        fs::remove_dir_all(&path).unwrap();
     }
 
     #[test]
