@@ -113,6 +113,13 @@ fn print_program(p: &Program, fn_name: &str, input_names: &[String]) -> String {
                     Op::Sign => format!(
                         "if {x} > 0.0 {{ 1.0 }} else if {x} < 0.0 {{ -1.0 }} else {{ 0.0 }}"
                     ),
+                    Op::Asin => format!("{x}.asin()"),
+                    Op::Acos => format!("{x}.acos()"),
+                    Op::Atan => format!("{x}.atan()"),
+                    Op::Sinh => format!("{x}.sinh()"),
+                    Op::Cosh => format!("{x}.cosh()"),
+                    Op::Tanh => format!("{x}.tanh()"),
+                    Op::Atan2 => format!("{x}.atan2({y})"),
                 }
             }
         };

@@ -19,7 +19,7 @@
 //! [`Tape::eval`] runs the tape without allocating. The same lowered program is printed as
 //! Rust source by [`crate::codegen::rust_source`].
 
-use crate::expr::{Context, ExprId, Func, FxMap, Node};
+use crate::expr::{Context, ExprId, Func, Func2, FxMap, Node};
 use crate::number::Number;
 
 /// Why a list of expressions cannot be compiled.
@@ -70,13 +70,24 @@ pub(crate) enum Op {
     Ln,
     Abs,
     Sign,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    /// `atan2(a, b)` (`a` the ordinate).
+    Atan2,
 }
 
 impl Op {
+    /// The last operation code (for tables indexed by operation).
+    pub(crate) const LAST: Op = Op::Atan2;
+
     /// Number of value operands.
     pub(crate) fn arity(self) -> usize {
         match self {
-            Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Powf => 2,
+            Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Powf | Op::Atan2 => 2,
             Op::MulAdd | Op::MulSub => 3,
             _ => 1,
         }
@@ -103,6 +114,18 @@ impl Op {
             Func::Ln => Op::Ln,
             Func::Abs => Op::Abs,
             Func::Sign => Op::Sign,
+            Func::Asin => Op::Asin,
+            Func::Acos => Op::Acos,
+            Func::Atan => Op::Atan,
+            Func::Sinh => Op::Sinh,
+            Func::Cosh => Op::Cosh,
+            Func::Tanh => Op::Tanh,
+        }
+    }
+
+    fn from_func2(f: Func2) -> Op {
+        match f {
+            Func2::Atan2 => Op::Atan2,
         }
     }
 
@@ -128,6 +151,13 @@ impl Op {
             Op::Ln => a.ln(),
             Op::Abs => a.abs(),
             Op::Sign => Func::Sign.eval(a),
+            Op::Asin => a.asin(),
+            Op::Acos => a.acos(),
+            Op::Atan => a.atan(),
+            Op::Sinh => a.sinh(),
+            Op::Cosh => a.cosh(),
+            Op::Tanh => a.tanh(),
+            Op::Atan2 => a.atan2(b),
         }
     }
 }
@@ -427,6 +457,11 @@ impl<'a> Lower<'a> {
                 let av = self.value(*a)?;
                 self.op(Op::from_func(*f), [av, 0, 0])
             }
+            Node::Func2(f, a, b) => {
+                let av = self.value(*a)?;
+                let bv = self.value(*b)?;
+                self.op(Op::from_func2(*f), [av, bv, 0])
+            }
         })
     }
 }
@@ -721,7 +756,7 @@ fn group_schedule(p: &Program, window: usize) -> Vec<usize> {
     let mut pending = vec![0u32; ops.len()];
     let mut users: Vec<Vec<u32>> = vec![Vec::new(); ops.len()];
     let mut code = vec![0u8; ops.len()];
-    const NOPS: usize = Op::Sign as usize + 1;
+    const NOPS: usize = Op::LAST as usize + 1;
     let mut ready: Vec<BinaryHeap<Reverse<u32>>> = vec![BinaryHeap::new(); NOPS];
     for (k, &i) in ops.iter().enumerate() {
         let Def::Op(op, a) = p.defs[i] else {
@@ -1024,6 +1059,13 @@ impl Tape {
                 Op::Ln => run!(code, |a, _b, _c| a.ln()),
                 Op::Abs => run!(code, |a, _b, _c| a.abs()),
                 Op::Sign => run!(code, |a, _b, _c| Func::Sign.eval(a)),
+                Op::Asin => run!(code, |a, _b, _c| a.asin()),
+                Op::Acos => run!(code, |a, _b, _c| a.acos()),
+                Op::Atan => run!(code, |a, _b, _c| a.atan()),
+                Op::Sinh => run!(code, |a, _b, _c| a.sinh()),
+                Op::Cosh => run!(code, |a, _b, _c| a.cosh()),
+                Op::Tanh => run!(code, |a, _b, _c| a.tanh()),
+                Op::Atan2 => run!(code, |a, b, _c| a.atan2(b)),
             }
         }
         for (o, &s) in outputs.iter_mut().zip(&self.out_slots) {

@@ -9,12 +9,15 @@
 //!
 //! Rules: `d sin u = cos u du`, `d cos u = -sin u du`, `d tan u = du / cos(u)^2`,
 //! `d exp u = exp u du`, `d ln u = du / u`, `d abs u = sign(u) du`, `d sign u = 0`,
+//! `d asin u = du / sqrt(1 - u^2)`, `d acos u = -du / sqrt(1 - u^2)`, `d atan u = du / (1 + u^2)`,
+//! `d sinh u = cosh u du`, `d cosh u = sinh u du`, `d tanh u = du / cosh(u)^2`,
+//! `d atan2(y, x) = (x dy - y dx) / (x^2 + y^2)`,
 //! `d u^n = n u^(n-1) du` (numeric `n`), `d u^v = u^v (dv ln u + v du / u)` otherwise.
 //!
 //! Total time derivative: `d/dt` of a coordinate `x` of order `k` is the symbol of order
 //! `k+1`, of `t` is 1, of a parameter is 0; so `dt(e) = Σ ∂e/∂s · s' + ∂e/∂t` in one pass.
 
-use crate::expr::{Context, ExprId, Func, FxMap, Node, SymbolKind};
+use crate::expr::{Context, ExprId, Func, Func2, FxMap, Node, SymbolKind};
 
 /// What a [`Differentiator`] differentiates with respect to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -185,8 +188,45 @@ impl Differentiator {
                     Func::Ln => ctx.pow(a, Context::MINUS_ONE),
                     Func::Abs => ctx.func(Func::Sign, a),
                     Func::Sign => return Context::ZERO,
+                    Func::Asin | Func::Acos => {
+                        // ±(1 - u^2)^(-1/2)
+                        let a2 = ctx.powi(a, 2);
+                        let m = ctx.sub(Context::ONE, a2);
+                        let h = ctx.rational(-1, 2);
+                        let r = ctx.pow(m, h);
+                        if f == Func::Acos {
+                            ctx.neg(r)
+                        } else {
+                            r
+                        }
+                    }
+                    Func::Atan => {
+                        let a2 = ctx.powi(a, 2);
+                        let s = ctx.add(Context::ONE, a2);
+                        ctx.pow(s, Context::MINUS_ONE)
+                    }
+                    Func::Sinh => ctx.func(Func::Cosh, a),
+                    Func::Cosh => ctx.func(Func::Sinh, a),
+                    Func::Tanh => {
+                        let c = ctx.func(Func::Cosh, a);
+                        ctx.powi(c, -2)
+                    }
                 };
                 ctx.mul(outer, da)
+            }
+            Node::Func2(Func2::Atan2, y, xx) => {
+                // (x dy - y dx) / (x^2 + y^2)
+                let (dy, dx) = (d(y), d(xx));
+                if dy == Context::ZERO && dx == Context::ZERO {
+                    return Context::ZERO;
+                }
+                let a = ctx.mul(xx, dy);
+                let b = ctx.mul(y, dx);
+                let num = ctx.sub(a, b);
+                let x2 = ctx.powi(xx, 2);
+                let y2 = ctx.powi(y, 2);
+                let den = ctx.add(x2, y2);
+                ctx.div(num, den)
             }
         }
     }

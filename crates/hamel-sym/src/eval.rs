@@ -3,8 +3,9 @@
 //! The evaluation walks the DAG iteratively (no recursion, so trees 10^4 levels deep are fine)
 //! and evaluates every shared node once. Symbols get their values from a closure; the first
 //! symbol without one (in a deterministic children-first order) is named in the error.
-//! `ln` of a negative number and similar domain problems give `NaN` like `f64` does; they
-//! are not errors (the value is still a faithful `f64` evaluation of the expression).
+//! `ln` of a negative number, `asin`/`acos` outside `[-1, 1]` and similar domain problems give
+//! `NaN` like `f64` does; they are not errors (the value is still a faithful `f64` evaluation of
+//! the expression).
 
 use crate::expr::{Context, ExprId, FxMap, Node, SymbolId};
 use thiserror::Error;
@@ -100,6 +101,7 @@ impl Context {
                     }
                 }
                 Node::Func(f, a) => f.eval(memo[a]),
+                Node::Func2(f, a, b) => f.eval(memo[a], memo[b]),
             };
             memo.insert(x, v);
         }

@@ -8,8 +8,14 @@
 //!   (`x + 2x -> 3x`, `x * x^2 -> x^3`), exact rationals folded;
 //! - a product keeps at most one numeric factor, a sum at most one numeric term;
 //! - `x^0 -> 1`, `x^1 -> x`, `(x^a)^n -> x^(a n)` for integer `n`, `(x y)^n -> x^n y^n`;
-//! - odd functions pull a negative coefficient out (`sin(-x) -> -sin(x)`), even ones drop it;
-//! - functions of float constants are evaluated, a few exact values are known (`sin(0) = 0`).
+//! - odd functions pull a negative coefficient out (`sin(-x) -> -sin(x)`; `asin`, `atan`,
+//!   `sinh`, `tanh`, `sign` and `atan2` in its first argument likewise), even ones drop it
+//!   (`cos`, `cosh`, `abs`);
+//! - functions of float constants are evaluated, a few exact values are known (`sin(0) = 0`,
+//!   `cosh(0) = 1`, `acos(1) = 0`, `atan2(y, 2) = atan(y/2)`); none whose value involves π,
+//!   since `pi` is an ordinary symbol;
+//! - domain: `ln` of a negative number, `asin`/`acos` outside `[-1, 1]` and roots of negative
+//!   numbers stay unevaluated and evaluate to `NaN` in `f64` (see [`Func`]).
 //!
 //! Expansion, trigonometric identities and collection are separate passes (`simplify`).
 //!
@@ -37,6 +43,11 @@ impl ExprId {
 pub struct SymbolId(pub(crate) u32);
 
 /// Built-in functions of one argument.
+///
+/// Real-valued, evaluated like `f64` does: `ln` of a negative number and `asin`/`acos`
+/// outside `[-1, 1]` are `NaN` (not errors), like roots of negative numbers. The inverse
+/// trigonometric functions give principal values: `asin`, `atan` in `[-π/2, π/2]`, `acos` in
+/// `[0, π]`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Func {
     Sin,
@@ -46,11 +57,17 @@ pub enum Func {
     Ln,
     Abs,
     Sign,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
 }
 
 impl Func {
     /// All built-in functions, in a fixed order.
-    pub const ALL: [Func; 7] = [
+    pub const ALL: [Func; 13] = [
         Func::Sin,
         Func::Cos,
         Func::Tan,
@@ -58,6 +75,12 @@ impl Func {
         Func::Ln,
         Func::Abs,
         Func::Sign,
+        Func::Asin,
+        Func::Acos,
+        Func::Atan,
+        Func::Sinh,
+        Func::Cosh,
+        Func::Tanh,
     ];
 
     /// The name used by the parser and the text printer.
@@ -70,10 +93,16 @@ impl Func {
             Func::Ln => "ln",
             Func::Abs => "abs",
             Func::Sign => "sign",
+            Func::Asin => "asin",
+            Func::Acos => "acos",
+            Func::Atan => "atan",
+            Func::Sinh => "sinh",
+            Func::Cosh => "cosh",
+            Func::Tanh => "tanh",
         }
     }
 
-    /// The function of that name (`log` is accepted for `ln`).
+    /// The function of that name (`log` is accepted for `ln`, `sgn` for `sign`).
     pub fn from_name(name: &str) -> Option<Func> {
         Some(match name {
             "sin" => Func::Sin,
@@ -83,8 +112,27 @@ impl Func {
             "ln" | "log" => Func::Ln,
             "abs" => Func::Abs,
             "sign" | "sgn" => Func::Sign,
+            "asin" => Func::Asin,
+            "acos" => Func::Acos,
+            "atan" => Func::Atan,
+            "sinh" => Func::Sinh,
+            "cosh" => Func::Cosh,
+            "tanh" => Func::Tanh,
             _ => return None,
         })
+    }
+
+    /// Whether `f(-x) = -f(x)`.
+    pub fn is_odd(self) -> bool {
+        matches!(
+            self,
+            Func::Sin | Func::Tan | Func::Sign | Func::Asin | Func::Atan | Func::Sinh | Func::Tanh
+        )
+    }
+
+    /// Whether `f(-x) = f(x)`.
+    pub fn is_even(self) -> bool {
+        matches!(self, Func::Cos | Func::Abs | Func::Cosh)
     }
 
     /// Evaluate on an `f64`.
@@ -105,6 +153,46 @@ impl Func {
                     0.0
                 }
             }
+            Func::Asin => x.asin(),
+            Func::Acos => x.acos(),
+            Func::Atan => x.atan(),
+            Func::Sinh => x.sinh(),
+            Func::Cosh => x.cosh(),
+            Func::Tanh => x.tanh(),
+        }
+    }
+}
+
+/// Built-in functions of two arguments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Func2 {
+    /// `atan2(y, x)`: the angle (rad, in `(-π, π]`) of the point `(x, y)`, as `f64::atan2`.
+    Atan2,
+}
+
+impl Func2 {
+    /// All built-in functions of two arguments.
+    pub const ALL: [Func2; 1] = [Func2::Atan2];
+
+    /// The name used by the parser and the text printer.
+    pub fn name(self) -> &'static str {
+        match self {
+            Func2::Atan2 => "atan2",
+        }
+    }
+
+    /// The function of that name.
+    pub fn from_name(name: &str) -> Option<Func2> {
+        match name {
+            "atan2" => Some(Func2::Atan2),
+            _ => None,
+        }
+    }
+
+    /// Evaluate on `f64`s (`a`, `b` in the order written: `atan2(a, b)`).
+    pub fn eval(self, a: f64, b: f64) -> f64 {
+        match self {
+            Func2::Atan2 => a.atan2(b),
         }
     }
 }
@@ -124,6 +212,8 @@ pub enum Node {
     Pow(ExprId, ExprId),
     /// A built-in function applied to one argument.
     Func(Func, ExprId),
+    /// A built-in function of two arguments (`atan2(y, x)`: `Func2(Atan2, y, x)`).
+    Func2(Func2, ExprId, ExprId),
     /// The result of an undefined operation such as `1/0`; absorbs every operation.
     Undefined,
 }
@@ -469,6 +559,10 @@ impl Context {
                 out.push(*x);
             }
             Node::Func(_, a) => out.push(*a),
+            Node::Func2(_, a, b) => {
+                out.push(*a);
+                out.push(*b);
+            }
             Node::Num(_) | Node::Sym(_) | Node::Undefined => {}
         }
     }
@@ -843,9 +937,22 @@ impl Context {
             if !n.is_exact() {
                 return self.float(f.eval(n.to_f64()));
             }
+            // exact values that are rational; π-valued ones (`acos(0)`, `asin(1)`) stay
+            // unevaluated: `pi` is an ordinary symbol that a model may redefine
             match f {
-                Func::Sin | Func::Tan | Func::Sign if n.is_zero() => return Self::ZERO,
-                Func::Cos | Func::Exp if n.is_zero() => return Self::ONE,
+                Func::Sin
+                | Func::Tan
+                | Func::Sign
+                | Func::Asin
+                | Func::Atan
+                | Func::Sinh
+                | Func::Tanh
+                    if n.is_zero() =>
+                {
+                    return Self::ZERO
+                }
+                Func::Cos | Func::Exp | Func::Cosh if n.is_zero() => return Self::ONE,
+                Func::Acos if n.is_one() => return Self::ZERO,
                 Func::Ln if n.is_one() => return Self::ZERO,
                 Func::Ln if n.is_zero() => return Self::UNDEFINED,
                 Func::Abs => {
@@ -868,16 +975,10 @@ impl Context {
         }
         // odd and even functions: take a negative leading coefficient out
         let (c, _) = self.split_coeff(arg);
-        if c.is_negative() {
+        if c.is_negative() && (f.is_odd() || f.is_even()) {
             let pos = self.neg(arg);
-            match f {
-                Func::Sin | Func::Tan | Func::Sign => {
-                    let inner = self.func(f, pos);
-                    return self.neg(inner);
-                }
-                Func::Cos | Func::Abs => return self.func(f, pos),
-                _ => {}
-            }
+            let inner = self.func(f, pos);
+            return if f.is_odd() { self.neg(inner) } else { inner };
         }
         match (f, self.node(arg).clone()) {
             (Func::Exp, Node::Func(Func::Ln, x)) => return x,
@@ -886,6 +987,47 @@ impl Context {
             _ => {}
         }
         self.intern(Node::Func(f, arg))
+    }
+
+    /// Canonical application of a function of two arguments.
+    ///
+    /// `atan2(y, x)`: two float constants are evaluated; `atan2(0, x) = 0` for an exact
+    /// positive `x`, and `atan2(y, x) = atan(y/x)` for any `y` and an exact positive `x`;
+    /// `atan2` is odd in `y` (`atan2(-y, x) = -atan2(y, x)`, exact everywhere off the branch
+    /// cut `y = 0, x < 0`, and there too in `f64` with signed zeros); `π`-valued points
+    /// (`atan2(1, 0)`, `atan2(0, -1)`) stay unevaluated.
+    pub fn func2(&mut self, f: Func2, a: ExprId, b: ExprId) -> ExprId {
+        if matches!(self.node(a), Node::Undefined) || matches!(self.node(b), Node::Undefined) {
+            return Self::UNDEFINED;
+        }
+        match f {
+            Func2::Atan2 => {
+                let (y, x) = (a, b);
+                if let (Some(yn), Some(xn)) = (self.as_number(y), self.as_number(x)) {
+                    if !yn.is_exact() || !xn.is_exact() {
+                        return self.float(f.eval(yn.to_f64(), xn.to_f64()));
+                    }
+                }
+                if let Some(xn) = self.as_number(x) {
+                    if xn.is_exact() && !xn.is_negative() && !xn.is_zero() {
+                        let q = self.div(y, x);
+                        return self.func(Func::Atan, q);
+                    }
+                }
+                let (c, _) = self.split_coeff(y);
+                if c.is_negative() {
+                    let pos = self.neg(y);
+                    let inner = self.func2(f, pos, x);
+                    return self.neg(inner);
+                }
+                self.intern(Node::Func2(f, y, x))
+            }
+        }
+    }
+
+    /// `atan2(y, x)`.
+    pub fn atan2(&mut self, y: ExprId, x: ExprId) -> ExprId {
+        self.func2(Func2::Atan2, y, x)
     }
 
     /// `sin(a)`.
@@ -907,6 +1049,7 @@ impl Context {
             Node::Mul(_) => self.mul_many(children.iter().copied()),
             Node::Pow(..) => self.pow(children[0], children[1]),
             Node::Func(f, _) => self.func(f, children[0]),
+            Node::Func2(f, ..) => self.func2(f, children[0], children[1]),
         }
     }
 

@@ -20,7 +20,7 @@ pub mod testing;
 
 pub use diff::{DiffCache, DiffVar, Differentiator};
 pub use eval::EvalError;
-pub use expr::{Context, ExprId, Func, Node, SymbolId, SymbolKind};
+pub use expr::{Context, ExprId, Func, Func2, Node, SymbolId, SymbolKind};
 pub use number::Number;
 pub use parse::{parse, parse_with, ParseError, ParseOptions};
 pub use print::{to_latex, to_text};

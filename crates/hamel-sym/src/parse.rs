@@ -23,7 +23,11 @@
 //!   forty-digit integers) they become the nearest `f64`. A number outside the `f64` range is an
 //!   error. `float(0.1)` is the `f64` constant 0.1 (also `float(1/3)`, `float(inf)`, `float(NaN)`):
 //!   the text printer writes float constants that way so they read back as floats.
-//! - **Functions**: `sin cos tan exp ln (log) sqrt abs sign (sgn) float`, one argument each.
+//! - **Functions**: `sin cos tan asin acos atan sinh cosh tanh exp ln (log) sqrt abs sign (sgn)
+//!   float`, one argument each, and `atan2(y, x)` (the angle of the point `(x, y)`, as
+//!   `f64::atan2`). A wrong number of arguments is an error at the function's name.
+//!   `asin`/`acos` outside `[-1, 1]` (like `ln` of a negative number) are accepted and
+//!   evaluate to `NaN`.
 //! - **`pi`** is an ordinary (exact, symbolic) parameter named `pi`; nothing is assumed about
 //!   its value here (the command line's `eval` supplies π when it is not set). `e` is an
 //!   ordinary symbol too: write `exp(1)` for Euler's number.
@@ -35,7 +39,7 @@
 //! are errors. Nesting deeper than [`ParseOptions::max_depth`] is an error, not a stack
 //! overflow. Errors carry the 1-based column, counted in characters.
 
-use crate::expr::{Context, ExprId, Func};
+use crate::expr::{Context, ExprId, Func, Func2};
 use crate::number::Number;
 
 /// A parse failure: where (1-based column, in characters) and what was expected.
@@ -67,7 +71,8 @@ impl Default for ParseOptions {
 }
 
 /// Names the parser knows as functions (for error messages).
-pub const KNOWN_FUNCTIONS: &str = "sin, cos, tan, exp, ln (log), sqrt, abs, sign (sgn), float";
+pub const KNOWN_FUNCTIONS: &str =
+    "sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, ln (log), sqrt, abs, sign (sgn), float";
 
 /// Parse `src` into a canonical expression of `ctx` with the default options.
 pub fn parse(ctx: &mut Context, src: &str) -> Result<ExprId, ParseError> {
@@ -522,7 +527,7 @@ impl<'a> Parser<'a, '_> {
                 if self.tok.kind == Tok::LParen {
                     self.call(name, t.col)
                 } else {
-                    if Func::from_name(name).is_some() || name == "sqrt" || name == "float" {
+                    if is_function_name(name) {
                         return Err(self.err_here(format!(
                             "expected '(' after function `{name}`, found {}",
                             describe(self.tok.kind)
@@ -577,8 +582,8 @@ impl<'a> Parser<'a, '_> {
             }
         }
         let func = Func::from_name(name);
-        let known = func.is_some() || name == "sqrt" || name == "float";
-        if !known {
+        let func2 = Func2::from_name(name);
+        if !is_function_name(name) {
             // `theta(t)`: a coordinate written as a function of time
             let mut look = self.lex.clone();
             let a = look.next_token()?;
@@ -614,6 +619,22 @@ impl<'a> Parser<'a, '_> {
         }
         self.depth -= 1;
         self.close(open.col)?;
+        if let Some(f) = func2 {
+            if args.len() != 2 {
+                return Err(ParseError {
+                    column: col,
+                    message: format!("`{name}` takes two arguments, found {}", args.len()),
+                });
+            }
+            let r = self.ctx.func2(f, args[0], args[1]);
+            if r == Context::UNDEFINED {
+                return Err(ParseError {
+                    column: col,
+                    message: format!("`{name}` is undefined at these arguments"),
+                });
+            }
+            return Ok(r);
+        }
         if args.len() != 1 {
             return Err(ParseError {
                 column: col,
@@ -668,6 +689,14 @@ impl<'a> Parser<'a, '_> {
         self.tok = self.lex.next_token()?;
         Ok(Some(self.ctx.float(x)))
     }
+}
+
+/// Whether `name` is a built-in function (so it needs parentheses and cannot be a symbol).
+fn is_function_name(name: &str) -> bool {
+    Func::from_name(name).is_some()
+        || Func2::from_name(name).is_some()
+        || name == "sqrt"
+        || name == "float"
 }
 
 fn text_is_zero(text: &str) -> bool {

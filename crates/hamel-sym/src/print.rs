@@ -11,13 +11,14 @@
 //! LaTeX: Greek names (`theta` -> `\theta`, `Omega` -> `\Omega`), subscripts (`m_w` -> `m_{w}`,
 //! `k_alpha` -> `k_{\alpha}`), time derivatives as dots (`r'` -> `\dot{r}`, `theta''` ->
 //! `\ddot{\theta}`, `x'''` -> `\dddot{x}`, `x''''` -> `x^{(4)}`), `\frac{}{}`, `\sqrt{}`,
-//! `\left( \right)`, `\cdot` between adjacent numbers.
+//! `\left( \right)`, `\cdot` between adjacent numbers; `\arcsin`, `\arctan`, `\sinh`, … and
+//! `\operatorname{atan2}\left(y, x\right)` for the functions.
 //!
 //! The printers walk the DAG bottom-up without recursion, so 10^4-deep trees print fine.
 //! Symbol names that are not parser names (built through the API with spaces, say) print as
 //! they are and do not read back.
 
-use crate::expr::{Context, ExprId, Func, Node};
+use crate::expr::{Context, ExprId, Func, Func2, Node};
 use crate::number::Number;
 use std::fmt;
 
@@ -204,7 +205,7 @@ fn walk(ctx: &Context, root: ExprId, latex: bool) -> String {
 /// Polynomial degree used to order sum terms (symbols count 1, functions 0).
 fn node_degree(ctx: &Context, e: ExprId, deg: &Dense<'_, f64>) -> f64 {
     match ctx.node(e) {
-        Node::Num(_) | Node::Undefined | Node::Func(..) => 0.0,
+        Node::Num(_) | Node::Undefined | Node::Func(..) | Node::Func2(..) => 0.0,
         Node::Sym(_) => 1.0,
         Node::Add(ts) => ts.iter().map(|t| deg[t]).fold(0.0, f64::max),
         Node::Mul(fs) => fs.iter().map(|f| deg[f]).sum(),
@@ -233,7 +234,7 @@ fn factor_class(ctx: &Context, f: ExprId) -> u8 {
     match ctx.node(b) {
         Node::Num(_) => 0,
         Node::Sym(_) => 1,
-        Node::Func(..) => 2,
+        Node::Func(..) | Node::Func2(..) => 2,
         Node::Add(_) => 3,
         _ => 4,
     }
@@ -455,6 +456,11 @@ fn text_piece(ctx: &Context, e: ExprId, text: &Dense<'_, Piece>, degree: &Dense<
         Node::Undefined => Piece::new("undefined".into(), false, Prec::Atom),
         Node::Func(f, a) => Piece::new(
             format!("{}({})", f.name(), text[a].full()),
+            false,
+            Prec::Atom,
+        ),
+        Node::Func2(f, a, b) => Piece::new(
+            format!("{}({}, {})", f.name(), text[a].full(), text[b].full()),
             false,
             Prec::Atom,
         ),
@@ -722,6 +728,12 @@ fn latex_piece(
                 Func::Tan => "\\tan",
                 Func::Ln => "\\ln",
                 Func::Sign => "\\operatorname{sign}",
+                Func::Asin => "\\arcsin",
+                Func::Acos => "\\arccos",
+                Func::Atan => "\\arctan",
+                Func::Sinh => "\\sinh",
+                Func::Cosh => "\\cosh",
+                Func::Tanh => "\\tanh",
                 Func::Exp => {
                     let mut p = Piece::new(format!("e^{{{arg}}}"), false, Prec::Pow);
                     p.sup = true;
@@ -730,6 +742,15 @@ fn latex_piece(
                 Func::Abs => return Piece::new(format!("\\left|{arg}\\right|"), false, Prec::Atom),
             };
             let paren = format!("\\left({arg}\\right)");
+            let mut p = Piece::new(format!("{head}{paren}"), false, Prec::Atom);
+            p.func = Some(Box::new((head.to_string(), paren)));
+            p
+        }
+        Node::Func2(f, a, b) => {
+            let head = match f {
+                Func2::Atan2 => "\\operatorname{atan2}",
+            };
+            let paren = format!("\\left({}, {}\\right)", tex[a].full(), tex[b].full());
             let mut p = Piece::new(format!("{head}{paren}"), false, Prec::Atom);
             p.func = Some(Box::new((head.to_string(), paren)));
             p

@@ -109,20 +109,32 @@ impl Normalizer {
                 };
                 self.expand_factors(ctx, p)
             }
-            Node::Func(Func::Tan, _) if self.tan => self.tan_to_sin_cos(ctx, cs[0]),
+            Node::Func(Func::Tan, _) if self.tan => {
+                self.quotient_form(ctx, Func::Sin, Func::Cos, cs[0])
+            }
+            Node::Func(Func::Tanh, _) if self.tan => {
+                self.quotient_form(ctx, Func::Sinh, Func::Cosh, cs[0])
+            }
             Node::Func(f, _) => {
                 let r = ctx.func(f, cs[0]);
                 // the canonical constructor may turn `sin(-u)` into `-sin(u)`: still a monomial
                 self.reduce(ctx, r)
             }
+            Node::Func2(f, ..) => {
+                // an atom (its arguments are normal): `atan2(-y, x)` may become `-atan2(y, x)`
+                let r = ctx.func2(f, cs[0], cs[1]);
+                self.reduce(ctx, r)
+            }
         }
     }
 
-    fn tan_to_sin_cos(&mut self, ctx: &mut Context, a: ExprId) -> ExprId {
-        let s = ctx.sin(a);
-        let c = ctx.cos(a);
+    /// `tan u = sin u / cos u`, `tanh u = sinh u / cosh u`.
+    fn quotient_form(&mut self, ctx: &mut Context, num: Func, den: Func, a: ExprId) -> ExprId {
+        let s = ctx.func(num, a);
+        let c = ctx.func(den, a);
         let ci = ctx.pow(c, Context::MINUS_ONE);
-        ctx.mul(s, ci)
+        let r = ctx.mul(s, ci);
+        self.reduce(ctx, r)
     }
 
     /// Fully expand a canonical product/power of normal forms (a sum is returned as is: its
@@ -214,25 +226,35 @@ impl Normalizer {
         ctx.add_many(out)
     }
 
-    /// Trigonometric reduction of one monomial (returns a sum or a monomial).
+    /// Trigonometric reduction of one monomial (returns a sum or a monomial). The hyperbolic
+    /// squares are reduced alongside: `sinh² = cosh² − 1` with `SinToCos`, `cosh² = 1 + sinh²`
+    /// with `CosToSin` (so `cosh² − sinh² = 1` is decided too).
     fn reduce(&mut self, ctx: &mut Context, t: ExprId) -> ExprId {
-        let (target, other) = match self.trig {
+        // (function to eliminate, the other one, `f² = c0 + c2 other²`)
+        let rules: [(Func, Func, i128, i128); 2] = match self.trig {
             TrigReduce::None => return t,
-            TrigReduce::SinToCos => (Func::Sin, Func::Cos),
-            TrigReduce::CosToSin => (Func::Cos, Func::Sin),
+            TrigReduce::SinToCos => [
+                (Func::Sin, Func::Cos, 1, -1),
+                (Func::Sinh, Func::Cosh, -1, 1),
+            ],
+            TrigReduce::CosToSin => [
+                (Func::Cos, Func::Sin, 1, -1),
+                (Func::Cosh, Func::Sinh, 1, 1),
+            ],
         };
         if let Some(&r) = self.reduce_memo.get(&t) {
             return r;
         }
         let mut keep = Vec::new();
-        let mut reps: Vec<(ExprId, ExprId, i128)> = Vec::new();
+        // (argument, the power's base, exponent, rule)
+        let mut reps: Vec<(ExprId, ExprId, i128, usize)> = Vec::new();
         for f in ctx.factors(t) {
             if let Node::Pow(b, p) = ctx.node(f) {
                 if let Node::Func(g, u) = ctx.node(*b) {
-                    if *g == target {
+                    if let Some(ri) = rules.iter().position(|r| r.0 == *g) {
                         if let Some(k) = ctx.as_number(*p).and_then(|n| n.as_integer()) {
                             if k >= 2 {
-                                reps.push((*u, *b, k));
+                                reps.push((*u, *b, k, ri));
                                 continue;
                             }
                         }
@@ -247,7 +269,8 @@ impl Normalizer {
         }
         let base = ctx.mul_many(keep);
         let mut acc = vec![base];
-        for (u, b, k) in reps {
+        for (u, b, k, ri) in reps {
+            let (_, other, c0, c2) = rules[ri];
             if k % 2 == 1 {
                 for a in acc.iter_mut() {
                     *a = ctx.mul(*a, b);
@@ -255,11 +278,12 @@ impl Normalizer {
             }
             let m = k / 2;
             let o = ctx.func(other, u);
-            // (1 - o^2)^m = Σ_j C(m, j) (-1)^j o^(2j)
+            // (c0 + c2 o^2)^m = Σ_j C(m, j) c0^(m-j) c2^j o^(2j), with c0, c2 = ±1
             let mut binom = Vec::with_capacity(m as usize + 1);
             let mut c = Number::ONE;
             for j in 0..=m {
-                let sign = if j % 2 == 0 { c } else { c.neg() };
+                let negative = (c0 < 0 && (m - j) % 2 == 1) != (c2 < 0 && j % 2 == 1);
+                let sign = if negative { c.neg() } else { c };
                 let oj = ctx.powi(o, (2 * j) as i64);
                 binom.push(ctx.scale(sign, oj));
                 c = c
@@ -316,11 +340,24 @@ impl Normalizer {
                         let s = ctx.sin(arg);
                         let c = ctx.cos(arg);
                         (s, c)
+                    } else if f == Func::Tanh && self.tan {
+                        let s = ctx.func(Func::Sinh, arg);
+                        let c = ctx.func(Func::Cosh, arg);
+                        (s, c)
                     } else {
                         let v = ctx.func(f, arg);
                         let v = self.reduce(ctx, v);
                         (v, Context::ONE)
                     }
+                }
+                Node::Func2(f, a, b) => {
+                    let (an, ad) = memo[&a];
+                    let (bn, bd) = memo[&b];
+                    let a = combine(ctx, an, ad);
+                    let b = combine(ctx, bn, bd);
+                    let v = ctx.func2(f, a, b);
+                    let v = self.reduce(ctx, v);
+                    (v, Context::ONE)
                 }
                 Node::Mul(fs) => {
                     let nums: Vec<ExprId> = fs.iter().map(|f| memo[f].0).collect();

@@ -290,6 +290,12 @@ pub fn show(ctx: &Context, e: ExprId) -> String {
         }
         Node::Pow(b, x) => format!("{}^{}", show(ctx, *b), show(ctx, *x)),
         Node::Func(f, a) => format!("{}({})", f.name(), strip(show(ctx, *a))),
+        Node::Func2(f, a, b) => format!(
+            "{}({}, {})",
+            f.name(),
+            strip(show(ctx, *a)),
+            strip(show(ctx, *b))
+        ),
     }
 }
 

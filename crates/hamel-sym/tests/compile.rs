@@ -249,24 +249,14 @@ fn pseudo_random_expr(c: &mut Context, seed: &mut u64, depth: u32) -> ExprId {
     }
 }
 
-/// Generated source compiles with rustc and gives the tape's values.
-#[test]
-fn generated_rust_compiles_and_agrees_with_the_tape() {
-    let mut c = Context::new();
-    let (x, y, z) = xyz(&mut c);
-    let mut seed = 42;
-    let outs: Vec<ExprId> = (0..24)
-        .map(|_| pseudo_random_expr(&mut c, &mut seed, 5))
-        .collect();
-    let inputs = [x, y, z];
-    let src = rust_source(&c, "random_exprs", &inputs, &outs).unwrap();
-    let tape = Tape::compile(&c, &inputs, &outs).unwrap();
-    let points = [[0.3, -0.8, 1.7], [1.9, 0.4, -0.6], [-2.2, 1.1, 0.05]];
-    let dir = std::env::temp_dir().join(format!("hamel_codegen_{}", std::process::id()));
+/// The values of `src` (from `rust_source`, a function `name`) at `points`, compiled with rustc
+/// and run: `points.len() * n_outputs` values, point by point.
+fn run_generated(src: &str, name: &str, points: &[[f64; 3]], n_outputs: usize) -> Vec<f64> {
+    let dir = std::env::temp_dir().join(format!("hamel_codegen_{}_{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let main = format!(
-        "{src}\nfn main() {{\n    let pts: [[f64; 3]; 3] = {points:?};\n    for p in &pts {{\n        let mut out = [0.0f64; {n}];\n        random_exprs(p, &mut out);\n        for v in &out {{ println!(\"{{:e}}\", v); }}\n    }}\n}}\n",
-        n = outs.len()
+        "{src}\nfn main() {{\n    let pts: [[f64; 3]; {np}] = {points:?};\n    for p in &pts {{\n        let mut out = [0.0f64; {n_outputs}];\n        {name}(p, &mut out);\n        for v in &out {{ println!(\"{{:e}}\", v); }}\n    }}\n}}\n",
+        np = points.len()
     );
     let file = dir.join("gen.rs");
     std::fs::write(&file, &main).unwrap();
@@ -282,7 +272,25 @@ fn generated_rust_compiles_and_agrees_with_the_tape() {
     let run = std::process::Command::new(&exe).output().unwrap();
     let text = String::from_utf8(run.stdout).unwrap();
     let got: Vec<f64> = text.lines().map(|l| l.parse().unwrap()).collect();
-    assert_eq!(got.len(), points.len() * outs.len());
+    assert_eq!(got.len(), points.len() * n_outputs);
+    let _ = std::fs::remove_dir_all(&dir);
+    got
+}
+
+/// Generated source compiles with rustc and gives the tape's values.
+#[test]
+fn generated_rust_compiles_and_agrees_with_the_tape() {
+    let mut c = Context::new();
+    let (x, y, z) = xyz(&mut c);
+    let mut seed = 42;
+    let outs: Vec<ExprId> = (0..24)
+        .map(|_| pseudo_random_expr(&mut c, &mut seed, 5))
+        .collect();
+    let inputs = [x, y, z];
+    let src = rust_source(&c, "random_exprs", &inputs, &outs).unwrap();
+    let tape = Tape::compile(&c, &inputs, &outs).unwrap();
+    let points = [[0.3, -0.8, 1.7], [1.9, 0.4, -0.6], [-2.2, 1.1, 0.05]];
+    let got = run_generated(&src, "random_exprs", &points, outs.len());
     let mut k = 0;
     let mut compared = 0;
     for p in &points {
@@ -303,7 +311,81 @@ fn generated_rust_compiles_and_agrees_with_the_tape() {
         }
     }
     assert!(compared > 50);
-    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `asin acos atan atan2 sinh cosh tanh` through the tape and the generated Rust: the values
+/// of `f64`'s own functions at the same points (1e-14 relative: the tape computes `x/3` and
+/// `y*z` itself; everything else is one call), NaN outside the domain of `asin`/`acos`.
+#[test]
+fn inverse_and_hyperbolic_functions_compile() {
+    let mut c = Context::new();
+    let (x, y, z) = xyz(&mut c);
+    let three = c.int(3);
+    let x3 = c.div(x, three);
+    let yz = c.mul(y, z);
+    let mz = c.neg(z);
+    let outs = [
+        c.func(Func::Asin, x3),
+        c.func(Func::Acos, y),
+        c.func(Func::Atan, z),
+        c.atan2(y, x),
+        c.atan2(mz, yz),
+        c.func(Func::Sinh, x),
+        c.func(Func::Cosh, y),
+        c.func(Func::Tanh, yz),
+    ];
+    let closed = |p: &[f64; 3]| {
+        let [x, y, z] = *p;
+        [
+            (x / 3.0).asin(),
+            y.acos(),
+            z.atan(),
+            y.atan2(x),
+            (-z).atan2(y * z),
+            x.sinh(),
+            y.cosh(),
+            (y * z).tanh(),
+        ]
+    };
+    let inputs = [x, y, z];
+    let tape = Tape::compile(&c, &inputs, &outs).unwrap();
+    let src = rust_source(&c, "inverse_hyperbolic", &inputs, &outs).unwrap();
+    // every quadrant of atan2 and a point with |y| > 1 (acos undefined)
+    let points = [
+        [0.3, -0.8, 1.7],
+        [-1.9, 0.4, -0.6],
+        [-2.2, -0.1, 0.05],
+        [2.5, 1.5, -2.0],
+    ];
+    let got = run_generated(&src, "inverse_hyperbolic", &points, outs.len());
+    for (i, p) in points.iter().enumerate() {
+        let want = closed(p);
+        let t = tape.eval_to_vec(p);
+        let g = &got[i * outs.len()..(i + 1) * outs.len()];
+        for k in 0..outs.len() {
+            if want[k].is_nan() {
+                assert!(t[k].is_nan() && g[k].is_nan(), "output {k} at {p:?}");
+                continue;
+            }
+            let tol = 1e-14 * want[k].abs().max(1.0);
+            assert!(
+                (t[k] - want[k]).abs() <= tol,
+                "tape output {k} at {p:?}: {} vs {}",
+                t[k],
+                want[k]
+            );
+            assert!(
+                (g[k] - want[k]).abs() <= tol,
+                "generated output {k} at {p:?}: {} vs {}",
+                g[k],
+                want[k]
+            );
+        }
+    }
+    assert!(
+        closed(&points[3])[1].is_nan(),
+        "the last point tests the domain"
+    );
 }
 
 #[path = "../benches/support/flex_model.rs"]

@@ -475,3 +475,78 @@ fn float_constants_and_undefined() {
 fn readable_grouping_keeps_the_sign_outside() {
     sym!(coords "q"; "simplify(-m1*l*q'^2 - m2*l*q'^2 + k*q)" =>> "-l*(m1 + m2)*q'^2 + k*q");
 }
+
+// ----- inverse trigonometric, hyperbolic, atan2 ------------------------------------------------
+
+#[test]
+fn derivatives_of_inverse_and_hyperbolic_functions() {
+    sym!("d(asin(x), x)" =>> "1/sqrt(1 - x^2)");
+    sym!("d(acos(x), x)" =>> "-1/sqrt(1 - x^2)");
+    sym!("d(atan(x), x)" =>> "1/(1 + x^2)");
+    sym!("d(sinh(x), x)" =>> "cosh(x)");
+    sym!("d(cosh(x), x)" =>> "sinh(x)");
+    sym!("d(tanh(x), x)" =>> "1/cosh(x)^2");
+    sym!("d(tanh(x), x)" => "1 - tanh(x)^2");
+    sym!("d(atan2(y, x), y)" => "x/(x^2 + y^2)");
+    sym!("d(atan2(y, x), x)" => "-y/(x^2 + y^2)");
+    // chain rule through the new functions
+    sym!("d(asin(2*x), x)" => "2/sqrt(1 - 4*x^2)");
+    sym!("d(atan(x^2), x)" => "2*x/(1 + x^4)");
+    sym!("d(cosh(a*x)^2, x)" => "2*a*sinh(a*x)*cosh(a*x)");
+    sym!("d(atan2(sin(x), cos(x)), x)" => "1");
+    sym!("d(atan2(w, u), w)" =>> "u/(u^2 + w^2)");
+    // angle of attack of a velocity (u, w): d alpha/dt = (u w' - w u')/(u^2 + w^2)
+    sym!(coords "u, w"; "dt(atan2(w, u))" => "(u*w' - w*u')/(u^2 + w^2)");
+    sym!(coords "x"; "dt(tanh(x))" => "x'/cosh(x)^2");
+}
+
+#[test]
+fn atan2_agrees_with_atan_for_positive_abscissa() {
+    sym!("atan2(y, 2)" =>> "atan(y/2)");
+    sym!("atan2(y, 1/3)" =>> "atan(3*y)");
+    sym!("d(atan2(y, x), y) - d(atan(y/x), y)" => "0");
+    sym!("d(atan2(y, x), x) - d(atan(y/x), x)" => "0");
+}
+
+#[test]
+fn parity_and_exact_values() {
+    sym!("asin(-x)" =>> "-asin(x)");
+    sym!("atan(-x)" =>> "-atan(x)");
+    sym!("sinh(-x)" =>> "-sinh(x)");
+    sym!("tanh(-x)" =>> "-tanh(x)");
+    sym!("cosh(-x)" =>> "cosh(x)");
+    sym!("atan2(-y, x)" =>> "-atan2(y, x)");
+    sym!("atan2(-y, x) + atan2(y, x)" =>> "0");
+    sym!("sinh(x) + sinh(-x) + tanh(x) + tanh(-x)" =>> "0");
+    sym!("cosh(-2*x) - cosh(2*x)" =>> "0");
+    sym!("asin(0) + atan(0) + sinh(0) + tanh(0) + acos(1)" =>> "0");
+    sym!("cosh(0)" =>> "1");
+}
+
+#[test]
+fn hyperbolic_identities_in_the_normal_form() {
+    sym!("cosh(x)^2 - sinh(x)^2" => "1");
+    sym!("normal(cosh(x)^2 - sinh(x)^2)" =>> "1");
+    sym!("simplify(cosh(x)^2 - sinh(x)^2)" =>> "1");
+    sym!("tanh(x)" => "sinh(x)/cosh(x)");
+    sym!("1 - tanh(x)^2" => "1/cosh(x)^2");
+    sym!("cosh(x)^4 - sinh(x)^4" => "cosh(x)^2 + sinh(x)^2");
+    sym!("(cosh(x) + sinh(x))*(cosh(x) - sinh(x))" => "1");
+    // trigonometric and hyperbolic squares reduce side by side
+    sym!("sin(x)^2 + cos(x)^2 + cosh(y)^2 - sinh(y)^2" => "2");
+    // opaque atoms for the normal form: atan2, asin, atan
+    sym!("normal(atan2(y, x)*(1 - sin(x)^2))" =>> "atan2(y, x)*cos(x)^2");
+    sym!("simplify((asin(x) + atan(x))^2 - asin(x)^2 - atan(x)^2)" =>> "2*asin(x)*atan(x)");
+}
+
+#[test]
+fn taylor_series_of_the_new_functions() {
+    // textbook Maclaurin series
+    sym!("taylor(atan(x), x = 0, 5)" =>> "x - x^3/3 + x^5/5");
+    sym!("taylor(asin(x), x = 0, 5)" =>> "x + x^3/6 + 3*x^5/40");
+    sym!("taylor(sinh(x), x = 0, 5)" =>> "x + x^3/6 + x^5/120");
+    sym!("taylor(cosh(x), x = 0, 4)" =>> "1 + x^2/2 + x^4/24");
+    sym!("taylor(tanh(x), x = 0, 5)" =>> "x - x^3/3 + 2*x^5/15");
+    // about (x, y) = (1, 0): atan2(y, x) = y - (x - 1) y + ...
+    sym!("expand(taylor(atan2(y, x), x = 1, y = 0, 2))" =>> "2*y - x*y");
+}

@@ -224,7 +224,7 @@ fn unknown_functions_list_the_known_ones() {
     assert_eq!(e.column, 3);
     assert!(
         e.message.starts_with(
-            "unknown function `foo`; known: sin, cos, tan, exp, ln (log), sqrt, abs, sign (sgn), float"
+            "unknown function `foo`; known: sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, ln (log), sqrt, abs, sign (sgn), float"
         ),
         "{e}"
     );
@@ -663,4 +663,141 @@ fn latex_subscripts_trailing_digits() {
     ] {
         assert!(l.contains(want), "{want} not in {l}");
     }
+}
+
+// ----- inverse trigonometric, hyperbolic and two-argument functions ---------------------------
+
+#[test]
+fn new_functions_parse_print_and_read_back() {
+    let mut c = Context::new();
+    for (src, want) in [
+        ("asin(x) + acos(y)", "acos(y) + asin(x)"),
+        ("atan(-x)", "-atan(x)"),
+        ("asin(-2*x)", "-asin(2*x)"),
+        ("acos(-x)", "acos(-x)"),
+        ("sinh(-x)*cosh(-y)", "-cosh(y)*sinh(x)"),
+        ("tanh(x)^2", "tanh(x)^2"),
+        ("atan2(y, x)", "atan2(y, x)"),
+        ("atan2(-w, u)", "-atan2(w, u)"),
+        ("atan2(u, -w)", "atan2(u, -w)"),
+        ("atan2(y, 2)", "atan(y/2)"),
+        ("atan2(w, sqrt(u^2 + v^2))^2", "atan2(w, sqrt(u^2 + v^2))^2"),
+        ("1/atan2(x + 1, y*z)", "1/atan2(x + 1, y*z)"),
+        ("atan2(atan2(a, b), c)", "atan2(atan2(a, b), c)"),
+    ] {
+        assert_eq!(text_of(&mut c, src), want, "{src}");
+    }
+}
+
+#[test]
+fn new_functions_in_latex() {
+    let mut c = Context::new();
+    for (src, want) in [
+        ("atan(x)", r"\arctan\left(x\right)"),
+        (
+            "asin(x)*acos(y)",
+            r"\arccos\left(y\right) \arcsin\left(x\right)",
+        ),
+        (
+            "sinh(x) + cosh(x)",
+            r"\cosh\left(x\right) + \sinh\left(x\right)",
+        ),
+        ("tanh(omega*t)^2", r"\tanh^{2}\left(\omega t\right)"),
+        ("atan2(w, u)", r"\operatorname{atan2}\left(w, u\right)"),
+        (
+            "atan2(w, u)^2",
+            r"\operatorname{atan2}^{2}\left(w, u\right)",
+        ),
+    ] {
+        let e = p(&mut c, src);
+        assert_eq!(to_latex(&c, e), want, "{src}");
+    }
+}
+
+#[test]
+fn new_functions_report_arity_and_missing_parentheses_with_columns() {
+    let e = err("1 + atan2(x)");
+    assert_eq!(
+        e.to_string(),
+        "column 5: `atan2` takes two arguments, found 1"
+    );
+    let e = err("atan2(x, y, z)");
+    assert_eq!(
+        e.to_string(),
+        "column 1: `atan2` takes two arguments, found 3"
+    );
+    let e = err("2*tanh(x, y)");
+    assert_eq!(
+        e.to_string(),
+        "column 3: `tanh` takes one argument, found 2"
+    );
+    let e = err("asin x");
+    assert_eq!(
+        e.to_string(),
+        "column 6: expected '(' after function `asin`, found name `x`"
+    );
+    let e = err("atan2 + 1");
+    assert_eq!(
+        e.to_string(),
+        "column 7: expected '(' after function `atan2`, found '+'"
+    );
+    let e = err("atan2(x, )");
+    assert_eq!(e.column, 10);
+    // a function name is not a symbol
+    let e = err("cosh");
+    assert_eq!(e.column, 5);
+}
+
+#[test]
+fn new_functions_exact_values_and_domain() {
+    let mut c = Context::new();
+    // exact rational values
+    for src in [
+        "asin(0)",
+        "atan(0)",
+        "sinh(0)",
+        "tanh(0)",
+        "acos(1)",
+        "atan2(0, 3)",
+    ] {
+        assert_eq!(p(&mut c, src), Context::ZERO, "{src}");
+    }
+    assert_eq!(p(&mut c, "cosh(0)"), Context::ONE);
+    // π-valued points stay unevaluated (`pi` is an ordinary symbol a model may redefine)
+    for src in [
+        "asin(1)",
+        "acos(0)",
+        "atan(1)",
+        "atan2(1, 0)",
+        "atan2(0, -1)",
+    ] {
+        let e = p(&mut c, src);
+        assert!(
+            c.as_number(e).is_none(),
+            "{src} evaluated to {}",
+            to_text(&c, e)
+        );
+        let v = c.eval(e, &|_| None).unwrap();
+        let want = match src {
+            "asin(1)" | "acos(0)" | "atan2(1, 0)" => std::f64::consts::FRAC_PI_2,
+            "atan(1)" => std::f64::consts::FRAC_PI_4,
+            _ => std::f64::consts::PI,
+        };
+        assert!((v - want).abs() < 1e-15, "{src} = {v}");
+    }
+    // float arguments are evaluated
+    let e = p(&mut c, "atan2(float(1.0), float(-1.0))");
+    assert_eq!(
+        c.as_number(e),
+        Some(Number::float(0.75 * std::f64::consts::PI))
+    );
+    let e = p(&mut c, "tanh(float(0.5))");
+    assert_eq!(c.as_number(e), Some(Number::float(0.5f64.tanh())));
+    // outside [-1, 1]: accepted, NaN when evaluated (like ln of a negative number)
+    for src in ["asin(2)", "acos(-3/2)", "ln(-1)"] {
+        let e = p(&mut c, src);
+        assert!(c.eval(e, &|_| None).unwrap().is_nan(), "{src}");
+    }
+    let e = p(&mut c, "asin(float(2.0))");
+    assert!(c.as_number(e).is_some_and(|n| n.to_f64().is_nan()));
 }

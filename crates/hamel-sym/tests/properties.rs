@@ -10,18 +10,19 @@
 //!
 //! Points where a value is non-finite, huge, or ill-conditioned (a relative input change of
 //! 1e-9 moves the value by more than 1e-5 relative: near a pole of `tan` or `1/x`, a branch of
-//! `abs`, or heavy cancellation) are skipped; each case must still compare at least one point
+//! `abs`, the cut of `atan2`, or heavy cancellation; `asin`/`acos` outside `[-1, 1]` are NaN)
+//! are skipped; each case must still compare at least one point
 //! of its random points most of the time, which the counters at the end check.
 
 use hamel_sym::compile::Tape;
-use hamel_sym::{parse, to_text, Context, ExprId, Func, Node, Number};
+use hamel_sym::{parse, to_text, Context, ExprId, Func, Func2, Node, Number};
 use num_dual::{Dual64, DualNum};
 use proptest::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 mod common;
 
-use common::{ast, context, SYMBOLS};
+use common::{ast, ast_sized, context, Ast, SYMBOLS};
 
 const NV: usize = SYMBOLS.len();
 
@@ -67,7 +68,27 @@ fn ref_eval(c: &Context, e: ExprId, x: &[f64; NV]) -> (f64, f64) {
         }
         Node::Func(f, a) => {
             let (av, _) = ref_eval(c, *a, x);
-            let v = f.eval(av);
+            let v = match f {
+                Func::Sin => av.sin(),
+                Func::Cos => av.cos(),
+                Func::Tan => av.tan(),
+                Func::Exp => av.exp(),
+                Func::Ln => av.ln(),
+                Func::Abs => av.abs(),
+                Func::Sign => sign(av),
+                Func::Asin => av.asin(),
+                Func::Acos => av.acos(),
+                Func::Atan => av.atan(),
+                Func::Sinh => av.sinh(),
+                Func::Cosh => av.cosh(),
+                Func::Tanh => av.tanh(),
+            };
+            (v, v.abs())
+        }
+        Node::Func2(Func2::Atan2, a, b) => {
+            let (av, _) = ref_eval(c, *a, x);
+            let (bv, _) = ref_eval(c, *b, x);
+            let v = av.atan2(bv);
             (v, v.abs())
         }
         Node::Undefined => (f64::NAN, f64::NAN),
@@ -106,8 +127,15 @@ fn dual_eval(c: &Context, e: ExprId, x: &[f64; NV], k: usize) -> Dual64 {
                 Func::Ln => ad.ln(),
                 Func::Abs => ad * sign(ad.re),
                 Func::Sign => Dual64::new(sign(ad.re), 0.0),
+                Func::Asin => ad.asin(),
+                Func::Acos => ad.acos(),
+                Func::Atan => ad.atan(),
+                Func::Sinh => ad.sinh(),
+                Func::Cosh => ad.cosh(),
+                Func::Tanh => ad.tanh(),
             }
         }
+        Node::Func2(Func2::Atan2, a, b) => dual_eval(c, *a, x, k).atan2(dual_eval(c, *b, x, k)),
         Node::Undefined => Dual64::from(f64::NAN),
     }
 }
@@ -242,6 +270,89 @@ proptest! {
         let src2 = hamel_sym::codegen::rust_source(&c, "f", &inputs, &[back]).unwrap();
         prop_assert_eq!(src1, src2);
     }
+}
+
+static NEW_CASES: AtomicUsize = AtomicUsize::new(0);
+static NEW_COMPARED: AtomicUsize = AtomicUsize::new(0);
+
+/// An inverse trigonometric or hyperbolic function, or `atan2`, at the root of a random tree.
+fn new_function_at_root() -> impl Strategy<Value = Ast> {
+    let one = prop_oneof![
+        Just(Func::Asin),
+        Just(Func::Acos),
+        Just(Func::Atan),
+        Just(Func::Sinh),
+        Just(Func::Cosh),
+        Just(Func::Tanh),
+    ];
+    prop_oneof![
+        (one, ast_sized(3, 12)).prop_map(|(f, a)| Ast::Fun(f, Box::new(a))),
+        (ast_sized(3, 12), ast_sized(3, 12)).prop_map(|(a, b)| Ast::Fun2(
+            Func2::Atan2,
+            Box::new(a),
+            Box::new(b)
+        )),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// The new functions' derivative rules against dual numbers, the tape against the
+    /// reference evaluation, and printing round trips, with the function at the root.
+    #[test]
+    fn new_functions_diff_tape_and_print(
+        a in new_function_at_root(),
+        pts in prop::collection::vec(point(), 3),
+    ) {
+        let mut c = context();
+        let inputs: Vec<ExprId> = SYMBOLS.iter().map(|v| c.symbol(v)).collect();
+        let e = a.build(&mut c);
+        prop_assume!(!c.contains_undefined(e));
+        let text = to_text(&c, e);
+        let back = parse(&mut c, &text).map_err(|err| TestCaseError::fail(format!("{text}: {err}")))?;
+        prop_assert_eq!(back, e, "{} read back as {}", text, to_text(&c, back));
+        let grad: Vec<ExprId> = inputs.iter().map(|&v| c.diff(e, v)).collect();
+        prop_assume!(grad.iter().all(|&g| !c.contains_undefined(g)));
+        let mut outs = vec![e];
+        outs.extend_from_slice(&grad);
+        let tape = Tape::compile(&c, &inputs, &outs).unwrap();
+        NEW_CASES.fetch_add(1, Ordering::Relaxed);
+        for p in &pts {
+            let got = tape.eval_to_vec(p);
+            if !well_conditioned(&|x| ref_eval(&c, e, x).0, p) {
+                continue;
+            }
+            let (want, mag) = ref_eval(&c, e, p);
+            prop_assert!((got[0] - want).abs() <= 1e-9 * want.abs().max(mag).max(1.0),
+                "value at {p:?}: tape {} vs reference {want}", got[0]);
+            for k in 0..NV {
+                let dk = |x: &[f64; NV]| dual_eval(&c, e, x, k).eps;
+                if !well_conditioned(&dk, p) {
+                    continue;
+                }
+                let want = dual_eval(&c, e, p, k).eps;
+                let (_, mag) = ref_eval(&c, grad[k], p);
+                let tol = 1e-8 * want.abs().max(mag).max(1.0);
+                prop_assert!((got[1 + k] - want).abs() <= tol,
+                    "d/d{} of {text} at {p:?}: symbolic {} vs dual {want}", SYMBOLS[k], got[1 + k]);
+                NEW_COMPARED.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    }
+}
+
+/// The new-function property must compare derivatives in most cases (the domain of
+/// `asin`/`acos` and the range of `sinh`/`cosh` filter some points out).
+#[test]
+fn new_function_points_are_compared() {
+    new_functions_diff_tape_and_print();
+    let (nc, np) = (
+        NEW_CASES.load(Ordering::Relaxed),
+        NEW_COMPARED.load(Ordering::Relaxed),
+    );
+    eprintln!("new functions: {np} derivative comparisons in {nc} cases");
+    assert!(np >= 3 * nc, "only {np} comparisons in {nc} cases");
 }
 
 /// The filters above must leave most points in: otherwise the properties test little.

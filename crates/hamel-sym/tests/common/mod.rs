@@ -7,10 +7,11 @@
 //!
 //! Symbols: parameters `x`, `y`, `z`, a coordinate `q` with its derivative `q'`, and time `t`.
 //! Leaves: small integers, rationals, floats. Nodes: sums, differences, products, quotients,
-//! integer, half-integer, rational and symbolic powers, `sqrt` and all built-in functions.
+//! integer, half-integer, rational and symbolic powers, `sqrt` and all built-in functions
+//! (of one and of two arguments).
 #![allow(dead_code)]
 
-use hamel_sym::{Context, ExprId, Func, Number};
+use hamel_sym::{Context, ExprId, Func, Func2, Number};
 use proptest::prelude::*;
 
 /// Names of the symbols the strategy uses (`q` is a coordinate, `q'` its rate, `t` time).
@@ -38,11 +39,18 @@ pub enum Ast {
     Pow(Box<Ast>, Box<Ast>),
     Sqrt(Box<Ast>),
     Fun(Func, Box<Ast>),
+    /// `f(a, b)`.
+    Fun2(Func2, Box<Ast>, Box<Ast>),
 }
 
 /// Every built-in function.
 pub fn func() -> impl Strategy<Value = Func> {
     proptest::sample::select(Func::ALL.to_vec())
+}
+
+/// Every built-in function of two arguments.
+pub fn func2() -> impl Strategy<Value = Func2> {
+    proptest::sample::select(Func2::ALL.to_vec())
 }
 
 /// Leaves: symbols (most often), integers, rationals, floats.
@@ -76,7 +84,8 @@ pub fn ast_sized(depth: u32, size: u32) -> impl Strategy<Value = Ast> {
             1 => (inner.clone(), -5i64..6, 2i64..4).prop_map(move |(x, n, d)| Ast::PowRat(b(x), n, d)),
             1 => (inner.clone(), inner.clone()).prop_map(move |(x, y)| Ast::Pow(b(x), b(y))),
             1 => inner.clone().prop_map(move |x| Ast::Sqrt(b(x))),
-            2 => (func(), inner).prop_map(move |(f, x)| Ast::Fun(f, b(x))),
+            2 => (func(), inner.clone()).prop_map(move |(f, x)| Ast::Fun(f, b(x))),
+            1 => (func2(), inner.clone(), inner).prop_map(move |(f, x, y)| Ast::Fun2(f, b(x), b(y))),
         ]
     })
 }
@@ -147,6 +156,10 @@ impl Ast {
                 let a = a.build(ctx);
                 ctx.func(*f, a)
             }
+            Ast::Fun2(f, a, b) => {
+                let (a, b) = (a.build(ctx), b.build(ctx));
+                ctx.func2(*f, a, b)
+            }
         }
     }
 
@@ -167,6 +180,7 @@ impl Ast {
             Ast::Pow(a, b) => a.eval(value).powf(b.eval(value)),
             Ast::Sqrt(a) => a.eval(value).sqrt(),
             Ast::Fun(f, a) => f.eval(a.eval(value)),
+            Ast::Fun2(f, a, b) => f.eval(a.eval(value), b.eval(value)),
         }
     }
 
@@ -175,7 +189,9 @@ impl Ast {
         match self {
             Ast::Sym(_) | Ast::Int(_) | Ast::Rat(..) | Ast::Float(_) => 1,
             Ast::Add(v) | Ast::Mul(v) => 1 + v.iter().map(Ast::size).sum::<usize>(),
-            Ast::Sub(a, b) | Ast::Div(a, b) | Ast::Pow(a, b) => 1 + a.size() + b.size(),
+            Ast::Sub(a, b) | Ast::Div(a, b) | Ast::Pow(a, b) | Ast::Fun2(_, a, b) => {
+                1 + a.size() + b.size()
+            }
             Ast::Neg(a) | Ast::Powi(a, _) | Ast::PowRat(a, ..) | Ast::Sqrt(a) | Ast::Fun(_, a) => {
                 1 + a.size()
             }
