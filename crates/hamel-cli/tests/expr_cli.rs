@@ -184,3 +184,37 @@ fn expressions_may_start_with_a_minus_sign() {
         .unwrap();
     assert_eq!(v, -19.62);
 }
+
+#[test]
+fn inverse_trigonometric_hyperbolic_and_atan2() {
+    // angle of attack alpha = atan2(w, u): d alpha/dw = u/(u^2 + w^2), d alpha/du = -w/(u^2 + w^2)
+    let r = ok(&["expr", "diff", "atan2(w, u)", "w"]);
+    assert!(equivalent(&r, "u/(u^2 + w^2)", &[]), "{r}");
+    let r = ok(&["expr", "diff", "atan2(w, u)", "u"]);
+    assert!(equivalent(&r, "-w/(u^2 + w^2)", &[]), "{r}");
+    let r = ok(&["expr", "dt", "atan2(w, u)", "--coord", "u", "--coord", "w"]);
+    assert!(
+        equivalent(&r, "(u*w' - w*u')/(u^2 + w^2)", &["u", "w"]),
+        "{r}"
+    );
+    let r = ok(&["expr", "diff", "tanh(k*x)", "x"]);
+    assert!(equivalent(&r, "k*(1 - tanh(k*x)^2)", &[]), "{r}");
+    let r = ok(&["expr", "diff", "asin(x) + acos(x)", "x"]);
+    assert_eq!(r, "0");
+    assert_eq!(ok(&["expr", "simplify", "cosh(x)^2 - sinh(x)^2"]), "1");
+    assert_eq!(
+        ok(&["expr", "latex", "atan2(w, u) + atan(x)"]),
+        r"\arctan\left(x\right) + \operatorname{atan2}\left(w, u\right)"
+    );
+    // atan2(1, -1) = 3π/4 (second quadrant, unlike atan(-1) = -π/4)
+    let v: f64 = ok(&["expr", "eval", "atan2(1, -1)"]).parse().unwrap();
+    assert!((v - 0.75 * std::f64::consts::PI).abs() < 1e-15, "{v}");
+    // asin(1) = π/2; outside [-1, 1] the value is NaN
+    let v: f64 = ok(&["expr", "eval", "2*asin(1)"]).parse().unwrap();
+    assert!((v - std::f64::consts::PI).abs() < 1e-15, "{v}");
+    let e = fails(&["expr", "simplify", "atan2(y)"]);
+    assert!(
+        e.contains("column 1: `atan2` takes two arguments, found 1"),
+        "{e}"
+    );
+}

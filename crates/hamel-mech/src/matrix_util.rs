@@ -200,8 +200,18 @@ impl Partials {
                     Func::Ln => ctx.powi(a, -1),
                     Func::Abs => ctx.func(Func::Sign, a),
                     Func::Sign => Context::ZERO,
+                    Func::Asin | Func::Acos | Func::Atan | Func::Sinh | Func::Cosh | Func::Tanh => {
+                        ctx.func_derivative(f, a)
+                    }
                 };
                 ctx.mul(outer, da)
+            }
+            Node::Func2(f, a, b) => {
+                let (da, db) = (dm(self, a), dm(self, b));
+                let (pa, pb) = ctx.func2_partials(f, a, b);
+                let ta = ctx.mul(pa, da);
+                let tb = ctx.mul(pb, db);
+                ctx.add(ta, tb)
             }
             Node::Num(_) | Node::Sym(_) | Node::Undefined => unreachable!("leaves handled"),
         }
@@ -306,9 +316,22 @@ pub fn directional(ctx: &mut Context, e: ExprId, dirs: &[(ExprId, ExprId)]) -> E
                         Func::Ln => ctx.powi(a, -1),
                         Func::Abs => ctx.func(Func::Sign, a),
                         Func::Sign => Context::ZERO,
+                        Func::Asin
+                        | Func::Acos
+                        | Func::Atan
+                        | Func::Sinh
+                        | Func::Cosh
+                        | Func::Tanh => ctx.func_derivative(f, a),
                     };
                     ctx.mul(outer, da)
                 }
+            }
+            Node::Func2(f, a, b) => {
+                let (da, db) = (memo[&a], memo[&b]);
+                let (pa, pb) = ctx.func2_partials(f, a, b);
+                let ta = ctx.mul(pa, da);
+                let tb = ctx.mul(pb, db);
+                ctx.add(ta, tb)
             }
         };
         memo.insert(x, r);
@@ -481,6 +504,7 @@ pub fn eval_many(
                 }
             }
             Node::Func(f, a) => f.eval(vals[a]),
+            Node::Func2(f, a, b) => f.eval(vals[a], vals[b]),
             Node::Undefined => f64::NAN,
         };
         vals.insert(e, v);

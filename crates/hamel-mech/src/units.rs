@@ -248,6 +248,22 @@ pub fn dimension_of(
                     _ => Some(Dim::NONE),
                 }
             }
+            // atan2(y, x): an angle of two quantities of the same units
+            Node::Func2(f, a, b) => {
+                if let (Some(da), Some(db)) = (dims[a], dims[b]) {
+                    if !da.same(db) {
+                        return Err(format!(
+                            "{}(...) of `{}` with units {} and `{}` with units {}",
+                            f.name(),
+                            show(ctx, *a),
+                            da,
+                            show(ctx, *b),
+                            db
+                        ));
+                    }
+                }
+                Some(Dim::NONE)
+            }
         };
         dims.insert(x, d);
     }
@@ -287,5 +303,27 @@ mod tests {
         assert!(parse_unit("m^x").is_err());
         assert!(parse_unit("").is_err());
         assert!(parse_unit("m/s/s").is_err());
+    }
+
+    #[test]
+    fn atan2_takes_two_quantities_of_one_unit_and_is_an_angle() {
+        let mut c = Context::new();
+        let e = hamel_sym::parse(&mut c, "atan2(w, u)").unwrap();
+        let f = hamel_sym::parse(&mut c, "atan2(w, l)").unwrap();
+        let (w, u, l) = (c.lookup("w"), c.lookup("u"), c.lookup("l"));
+        let speed = parse_unit("m/s").unwrap();
+        let dim = |s: SymbolId| {
+            let x = Some(c.symbol_info(s).expr());
+            if x == w || x == u {
+                Some(speed)
+            } else if x == l {
+                Some(parse_unit("m").unwrap())
+            } else {
+                None
+            }
+        };
+        assert!(dimension_of(&c, e, &dim).unwrap().unwrap().same(Dim::NONE));
+        let err = dimension_of(&c, f, &dim).unwrap_err();
+        assert!(err.starts_with("atan2(...) of `w` with units"), "{err}");
     }
 }

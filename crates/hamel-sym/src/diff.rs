@@ -171,62 +171,21 @@ impl Differentiator {
             }
             Node::Func(f, a) => {
                 let da = d(a);
-                if da == Context::ZERO {
+                if da == Context::ZERO || f == Func::Sign {
                     return Context::ZERO;
                 }
-                let outer = match f {
-                    Func::Sin => ctx.cos(a),
-                    Func::Cos => {
-                        let s = ctx.sin(a);
-                        ctx.neg(s)
-                    }
-                    Func::Tan => {
-                        let c = ctx.cos(a);
-                        ctx.powi(c, -2)
-                    }
-                    Func::Exp => x,
-                    Func::Ln => ctx.pow(a, Context::MINUS_ONE),
-                    Func::Abs => ctx.func(Func::Sign, a),
-                    Func::Sign => return Context::ZERO,
-                    Func::Asin | Func::Acos => {
-                        // ±(1 - u^2)^(-1/2)
-                        let a2 = ctx.powi(a, 2);
-                        let m = ctx.sub(Context::ONE, a2);
-                        let h = ctx.rational(-1, 2);
-                        let r = ctx.pow(m, h);
-                        if f == Func::Acos {
-                            ctx.neg(r)
-                        } else {
-                            r
-                        }
-                    }
-                    Func::Atan => {
-                        let a2 = ctx.powi(a, 2);
-                        let s = ctx.add(Context::ONE, a2);
-                        ctx.pow(s, Context::MINUS_ONE)
-                    }
-                    Func::Sinh => ctx.func(Func::Cosh, a),
-                    Func::Cosh => ctx.func(Func::Sinh, a),
-                    Func::Tanh => {
-                        let c = ctx.func(Func::Cosh, a);
-                        ctx.powi(c, -2)
-                    }
-                };
+                let outer = ctx.func_derivative(f, a);
                 ctx.mul(outer, da)
             }
-            Node::Func2(Func2::Atan2, y, xx) => {
-                // (x dy - y dx) / (x^2 + y^2)
-                let (dy, dx) = (d(y), d(xx));
-                if dy == Context::ZERO && dx == Context::ZERO {
+            Node::Func2(f, a, b) => {
+                let (da, db) = (d(a), d(b));
+                if da == Context::ZERO && db == Context::ZERO {
                     return Context::ZERO;
                 }
-                let a = ctx.mul(xx, dy);
-                let b = ctx.mul(y, dx);
-                let num = ctx.sub(a, b);
-                let x2 = ctx.powi(xx, 2);
-                let y2 = ctx.powi(y, 2);
-                let den = ctx.add(x2, y2);
-                ctx.div(num, den)
+                let (pa, pb) = ctx.func2_partials(f, a, b);
+                let ta = ctx.mul(pa, da);
+                let tb = ctx.mul(pb, db);
+                ctx.add(ta, tb)
             }
         }
     }
@@ -266,6 +225,67 @@ impl DiffCache {
 }
 
 impl Context {
+    /// `f'(a)`, the derivative of the function at `a` (so `d f(u) = f'(u) du`; the rules of
+    /// the module docs). `sign' = 0` (almost everywhere), `abs' = sign`.
+    pub fn func_derivative(&mut self, f: Func, a: ExprId) -> ExprId {
+        match f {
+            Func::Sin => self.cos(a),
+            Func::Cos => {
+                let s = self.sin(a);
+                self.neg(s)
+            }
+            Func::Tan => {
+                let c = self.cos(a);
+                self.powi(c, -2)
+            }
+            Func::Exp => self.func(Func::Exp, a),
+            Func::Ln => self.pow(a, Context::MINUS_ONE),
+            Func::Abs => self.func(Func::Sign, a),
+            Func::Sign => Context::ZERO,
+            Func::Asin | Func::Acos => {
+                // ±(1 - u^2)^(-1/2)
+                let a2 = self.powi(a, 2);
+                let m = self.sub(Context::ONE, a2);
+                let h = self.rational(-1, 2);
+                let r = self.pow(m, h);
+                if f == Func::Acos {
+                    self.neg(r)
+                } else {
+                    r
+                }
+            }
+            Func::Atan => {
+                let a2 = self.powi(a, 2);
+                let s = self.add(Context::ONE, a2);
+                self.pow(s, Context::MINUS_ONE)
+            }
+            Func::Sinh => self.func(Func::Cosh, a),
+            Func::Cosh => self.func(Func::Sinh, a),
+            Func::Tanh => {
+                let c = self.func(Func::Cosh, a);
+                self.powi(c, -2)
+            }
+        }
+    }
+
+    /// The partial derivatives `(∂f/∂a, ∂f/∂b)` of a function of two arguments at `(a, b)`:
+    /// for `atan2(y, x)`, `(x, -y) / (x^2 + y^2)`.
+    pub fn func2_partials(&mut self, f: Func2, a: ExprId, b: ExprId) -> (ExprId, ExprId) {
+        match f {
+            Func2::Atan2 => {
+                let (y, x) = (a, b);
+                let x2 = self.powi(x, 2);
+                let y2 = self.powi(y, 2);
+                let s = self.add(x2, y2);
+                let inv = self.pow(s, Context::MINUS_ONE);
+                let dy = self.mul(x, inv);
+                let my = self.neg(y);
+                let dx = self.mul(my, inv);
+                (dy, dx)
+            }
+        }
+    }
+
     /// Partial derivative `∂e/∂wrt`. `wrt` is normally a symbol (a parameter, a coordinate, a
     /// coordinate's derivative such as `x'`, or `t` held explicit); any other subexpression
     /// (`sin(theta)`, `x*y`) is treated as an independent variable: its occurrences in `e`

@@ -79,7 +79,7 @@ impl PeriodicTerms {
                         context: "t".to_string(),
                     });
                 }
-                Node::Func(..) | Node::Pow(..) | Node::Add(_) | Node::Mul(_) => {
+                Node::Func(..) | Node::Func2(..) | Node::Pow(..) | Node::Add(_) | Node::Mul(_) => {
                     // t met directly under anything but a periodic function: not periodic
                     let mut kids = Vec::new();
                     ctx.push_children(e, &mut kids);
