@@ -14,8 +14,8 @@
 //! - functions of float constants are evaluated, a few exact values are known (`sin(0) = 0`,
 //!   `cosh(0) = 1`, `acos(1) = 0`, `atan2(y, 2) = atan(y/2)`); none whose value involves π,
 //!   since `pi` is an ordinary symbol;
-//! - domain: `ln` of a negative number, `asin`/`acos` outside `[-1, 1]` and roots of negative
-//!   numbers stay unevaluated and evaluate to `NaN` in `f64` (see [`Func`]).
+//! - domain: `ln` of a negative number and `asin`/`acos` outside `[-1, 1]` stay unevaluated
+//!   and evaluate to `NaN` in `f64` (see [`Func`]).
 //!
 //! Expansion, trigonometric identities and collection are separate passes (`simplify`).
 //!

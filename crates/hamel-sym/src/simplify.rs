@@ -14,7 +14,9 @@
 //! independent arguments `u_i` and any other atoms this is a canonical form: two such
 //! expressions are equal iff their normal forms are the same `ExprId`. It decides
 //! `sin² + cos² = 1`, `det R = 1`, `RᵀR = I` for rotation matrices built from independent
-//! angles. It does **not** know angle-addition or multiple-angle formulas (`sin(2x)` and
+//! angles. The hyperbolic functions are treated alike: `tanh u = sinh u / cosh u` and
+//! `sinh(u)^k` reduced with `sinh² = cosh² − 1` (so `cosh² − sinh² = 1` is decided); the
+//! inverse functions and `atan2` are opaque atoms (their arguments are normalised). It does **not** know angle-addition or multiple-angle formulas (`sin(2x)` and
 //! `2 sin x cos x` are different atoms), `exp`/`ln` rules, or `sqrt(x^2) = |x|`.
 //!
 //! [`Context::together`] brings an expression over a common denominator (products of powers
