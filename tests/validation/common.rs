@@ -1,6 +1,7 @@
 //! Shared set-up: sessions of the built-in models with the paper's prescribed motions.
 
-use hamel::analysis::stability::{Evaluator, PointSettings, StabilityKind};
+use hamel::analysis::floquet::{floquet, FloquetSettings};
+use hamel::analysis::point::StabilityPoint;
 use hamel::session::{ModelSpec, Session};
 
 /// The rocked sprung pendulum: `theta = theta0 sin(omega t)` with `omega = omega_n/rho`,
@@ -31,15 +32,14 @@ pub fn params(s: &Session, set: &[(&str, f64)]) -> Vec<f64> {
 }
 
 /// ln max|μ| of the Floquet multipliers at `set` (tight tolerances).
-pub fn log_multiplier(s: &mut Session, set: &[(&str, f64)]) -> f64 {
+pub fn log_multiplier(s: &Session, set: &[(&str, f64)]) -> f64 {
     let p = params(s, set);
     let x0 = vec![0.0; s.state_names().len()];
-    let st = PointSettings {
+    let st = FloquetSettings {
         rtol: 1e-12,
-        floquet_margin: 0.0,
-        ..PointSettings::default()
+        atol: 1e-14,
+        multiplier_tolerance: 0.0,
+        ..FloquetSettings::default()
     };
-    let ev = Evaluator::new(s, &x0, StabilityKind::Floquet, &st).unwrap();
-    let r = ev.at(&p).unwrap();
-    ev.metric(&r)
+    floquet(s, &x0, &p, &st).unwrap().metric()
 }

@@ -5,7 +5,8 @@
 //! `hamel_num::mathieu`.
 
 use crate::common::{log_multiplier, mathieu, params};
-use hamel::analysis::stability::{stability_boundaries, Evaluator, PointSettings, StabilityKind};
+use hamel::analysis::boundary::{boundaries, CrossingDirection};
+use hamel::analysis::floquet::FloquetSettings;
 use hamel_num::boundary::BoundaryOptions;
 use hamel_num::mathieu::{characteristic_value, Characteristic};
 
@@ -42,13 +43,13 @@ fn reference_routine_against_abramowitz_stegun_table_20_1() {
 #[test]
 fn floquet_traced_transition_curves_are_the_characteristic_values() {
     for q in [1.0, 5.0] {
-        let mut s = mathieu(&[("q", q), ("mu", 0.0)]);
+        let s = mathieu(&[("q", q), ("mu", 0.0)]);
         let p = params(&s, &[("q", q)]);
-        let settings = PointSettings {
+        let settings = FloquetSettings {
             rtol: 1e-13,
-            ..PointSettings::default()
+            atol: 1e-15,
+            ..FloquetSettings::default()
         };
-        let ev = Evaluator::new(&mut s, &[0.0, 0.0], StabilityKind::Floquet, &settings).unwrap();
         // spacing 0.005 < the 0.01-wide stable band between a0(5) and b1(5)
         let opts = BoundaryOptions {
             samples: 3001,
@@ -56,7 +57,7 @@ fn floquet_traced_transition_curves_are_the_characteristic_values() {
             absolute_tolerance: 1e-14,
             ..BoundaryOptions::default()
         };
-        let rep = stability_boundaries(&ev, &p, "a", -7.0, 8.0, &opts).unwrap();
+        let rep = boundaries(&settings, &s, &[0.0, 0.0], &p, "a", -7.0, 8.0, &opts).unwrap();
         let want: Vec<(Characteristic, f64)> = TABLE_20_1
             .iter()
             .filter(|t| t.1 == q)
@@ -84,8 +85,8 @@ fn floquet_traced_transition_curves_are_the_characteristic_values() {
             );
             // a_r bound unstable regions from above as a increases only for r >= 1; b_r from below
             let expect_dir = match which {
-                Characteristic::A(_) => "restabilising",
-                Characteristic::B(_) => "destabilising",
+                Characteristic::A(_) => CrossingDirection::Restabilising,
+                Characteristic::B(_) => CrossingDirection::Destabilising,
             };
             assert_eq!(c.direction, expect_dir, "{}({q})", which.name());
         }
@@ -98,21 +99,24 @@ fn floquet_traced_transition_curves_are_the_characteristic_values() {
 #[test]
 fn damped_principal_region_starts_at_q_two_mu() {
     let mu = 0.05;
-    let mut s = mathieu(&[("a", 1.0), ("mu", mu)]);
+    let s = mathieu(&[("a", 1.0), ("mu", mu)]);
     let p = params(&s, &[("a", 1.0), ("mu", mu)]);
-    let ev = Evaluator::new(
-        &mut s,
+    let rep = boundaries(
+        &FloquetSettings::default(),
+        &s,
         &[0.0, 0.0],
-        StabilityKind::Floquet,
-        &PointSettings::default(),
+        &p,
+        "q",
+        0.0,
+        0.5,
+        &BoundaryOptions::default(),
     )
     .unwrap();
-    let rep = stability_boundaries(&ev, &p, "q", 0.0, 0.5, &BoundaryOptions::default()).unwrap();
     assert_eq!(rep.crossings.len(), 1, "{:?}", rep.crossings);
     let qc = rep.crossings[0].value;
     assert!((qc - 2.0 * mu).abs() < 0.01 * 2.0 * mu, "q_crit = {qc}");
     // and the undamped system is unstable there at once (inside the tongue)
-    let mut s0 = mathieu(&[("a", 1.0)]);
-    assert!(log_multiplier(&mut s0, &[("q", 0.5 * qc), ("mu", 0.0)]) > 0.0);
-    assert!(log_multiplier(&mut s0, &[("q", 0.5 * qc), ("mu", mu)]) < 0.0);
+    let s0 = mathieu(&[("a", 1.0)]);
+    assert!(log_multiplier(&s0, &[("q", 0.5 * qc), ("mu", 0.0)]) > 0.0);
+    assert!(log_multiplier(&s0, &[("q", 0.5 * qc), ("mu", mu)]) < 0.0);
 }

@@ -6,15 +6,16 @@
 //! and to first order (b1 = 1 - q, a1 = 1 + q) rho^2 = 1 + theta0^2/4 and 1 + 3 theta0^2/4.
 
 use crate::common::{params, rocked};
+use hamel::analysis::boundary::CrossingDirection;
 use hamel::analysis::compose::{boundary_curve, BoundaryCurveSpec};
-use hamel::analysis::stability::{PointSettings, StabilityKind};
+use hamel::analysis::floquet::FloquetSettings;
 use hamel_num::boundary::BoundaryOptions;
 use hamel_num::mathieu::{mathieu_a, mathieu_b};
 use hamel_num::sweep::ParamRange;
 
 #[test]
 fn region_near_ratio_one_is_bounded_by_b1_and_a1() {
-    let mut s = rocked(&[("zeta", 0.0)]);
+    let s = rocked(&[("zeta", 0.0)]);
     let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
     let p = params(&s, &[]);
     let deg = std::f64::consts::PI / 180.0;
@@ -32,19 +33,20 @@ fn region_near_ratio_one_is_bounded_by_b1_and_a1() {
             ..BoundaryOptions::default()
         },
     };
-    let st = PointSettings {
+    let st = FloquetSettings {
         rtol: 1e-12,
-        ..PointSettings::default()
+        atol: 1e-14,
+        ..FloquetSettings::default()
     };
-    let bc = boundary_curve(&mut s, &x0, &p, StabilityKind::Floquet, &st, &spec).unwrap();
+    let bc = boundary_curve(&st, &s, &x0, &p, &spec).unwrap();
     for (i, &th) in bc.values.iter().enumerate() {
         let q = th * th / 4.0;
         let lo = (mathieu_b(1, q).unwrap() + th * th / 2.0).sqrt();
         let hi = (mathieu_a(1, q).unwrap() + th * th / 2.0).sqrt();
         let c = &bc.crossings[i];
         assert_eq!(c.len(), 2, "theta0 = {th}: {c:?}");
-        assert_eq!(c[0].direction, "destabilising");
-        assert_eq!(c[1].direction, "restabilising");
+        assert_eq!(c[0].direction, CrossingDirection::Destabilising);
+        assert_eq!(c[1].direction, CrossingDirection::Restabilising);
         // exact (characteristic values): 1e-9
         assert!((c[0].value - lo).abs() < 1e-9, "{} vs {lo}", c[0].value);
         assert!((c[1].value - hi).abs() < 1e-9, "{} vs {hi}", c[1].value);

@@ -16,8 +16,9 @@
 //! values computed by hamel (not published numbers): they guard against silent changes.
 
 use crate::common::{log_multiplier, params, rocked};
+use hamel::analysis::boundary::boundaries;
+use hamel::analysis::floquet::FloquetSettings;
 use hamel::analysis::simulate::{simulate, SimulateOptions};
-use hamel::analysis::stability::{stability_boundaries, Evaluator, PointSettings, StabilityKind};
 use hamel_num::boundary::BoundaryOptions;
 
 const RHO: f64 = 1.1;
@@ -35,10 +36,10 @@ fn readings() -> [(&'static str, f64, bool); 4] {
 #[test]
 fn verdicts_at_053_054_055_for_each_reading() {
     for (name, zeta, reproduces) in readings() {
-        let mut s = rocked(&[("rho", RHO), ("zeta", zeta)]);
+        let s = rocked(&[("rho", RHO), ("zeta", zeta)]);
         let v: Vec<bool> = [0.53, 0.54, 0.55]
             .iter()
-            .map(|&th| log_multiplier(&mut s, &[("theta0", th)]) > 0.0)
+            .map(|&th| log_multiplier(&s, &[("theta0", th)]) > 0.0)
             .collect();
         let paper = v == [false, true, true];
         assert_eq!(
@@ -47,7 +48,7 @@ fn verdicts_at_053_054_055_for_each_reading() {
         );
         // every reading is unstable at 0.55 and stable well below
         assert!(v[2], "{name}");
-        assert!(log_multiplier(&mut s, &[("theta0", 0.4)]) < 0.0, "{name}");
+        assert!(log_multiplier(&s, &[("theta0", 0.4)]) < 0.0, "{name}");
     }
 }
 
@@ -57,20 +58,23 @@ fn verdicts_at_053_054_055_for_each_reading() {
 fn thresholds_of_the_readings() {
     let mut found = Vec::new();
     for (name, zeta, _) in readings() {
-        let mut s = rocked(&[("rho", RHO), ("zeta", zeta)]);
+        let s = rocked(&[("rho", RHO), ("zeta", zeta)]);
         let p = params(&s, &[]);
-        let ev = Evaluator::new(
-            &mut s,
-            &[1.0, 0.0],
-            StabilityKind::Floquet,
-            &PointSettings::default(),
-        )
-        .unwrap();
         let opts = BoundaryOptions {
             samples: 26,
             ..BoundaryOptions::default()
         };
-        let rep = stability_boundaries(&ev, &p, "theta0", 0.3, 0.8, &opts).unwrap();
+        let rep = boundaries(
+            &FloquetSettings::default(),
+            &s,
+            &[1.0, 0.0],
+            &p,
+            "theta0",
+            0.3,
+            0.8,
+            &opts,
+        )
+        .unwrap();
         assert_eq!(rep.crossings.len(), 1, "{name}: {:?}", rep.crossings);
         let th = rep.crossings[0].value;
         // first order: solve (3 s - D)(D - s)... in q: with D = rho^2 - 1,
@@ -98,8 +102,8 @@ fn thresholds_of_the_readings() {
 #[test]
 fn floquet_growth_rate_matches_long_time_integration() {
     let zeta = 0.01 / RHO;
-    let mut s = rocked(&[("rho", RHO), ("zeta", zeta), ("g", 0.0), ("r0", 0.0)]);
-    let lm = log_multiplier(&mut s, &[("theta0", 0.55)]);
+    let s = rocked(&[("rho", RHO), ("zeta", zeta), ("g", 0.0), ("r0", 0.0)]);
+    let lm = log_multiplier(&s, &[("theta0", 0.55)]);
     let p = params(&s, &[("theta0", 0.55)]);
     let omega = 10.0 / RHO;
     let period = 2.0 * std::f64::consts::PI / omega;

@@ -5,14 +5,14 @@
 
 use crate::common::{log_multiplier, mathieu, params, rocked};
 use hamel::analysis::compose::{boundary_curve, BoundaryCurve, BoundaryCurveSpec};
-use hamel::analysis::stability::{PointSettings, StabilityKind};
+use hamel::analysis::floquet::FloquetSettings;
 use hamel_num::boundary::BoundaryOptions;
 use hamel_num::sweep::ParamRange;
 
 const FIRST_ORDER: &str = "sqrt((8*(rho^2 - 1) - 4*sqrt((rho^2 - 1)^2 - 12*(zeta*rho)^2))/3)";
 
 fn curve(lo: f64, hi: f64, n: usize) -> BoundaryCurve {
-    let mut s = rocked(&[]);
+    let s = rocked(&[]);
     let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
     let p = params(&s, &[]);
     let spec = BoundaryCurveSpec {
@@ -25,24 +25,16 @@ fn curve(lo: f64, hi: f64, n: usize) -> BoundaryCurve {
             ..BoundaryOptions::default()
         },
     };
-    boundary_curve(
-        &mut s,
-        &x0,
-        &p,
-        StabilityKind::Floquet,
-        &PointSettings::default(),
-        &spec,
-    )
-    .unwrap()
+    boundary_curve(&FloquetSettings::default(), &s, &x0, &p, &spec).unwrap()
 }
 
 /// Each computed critical amplitude is a neutral point of the *normalised* Mathieu equation
 /// (the built-in `mathieu` model, an independent set of equations and time scale) with
 /// a = rho^2 - theta0^2/2, q = theta0^2/4, mu = 0.01: ln max|mu| = 0 there to 1e-6.
 fn check_on_mathieu(rho: f64, th: f64) {
-    let mut m = mathieu(&[]);
+    let m = mathieu(&[]);
     let (a, q) = (rho * rho - th * th / 2.0, th * th / 4.0);
-    let lm = log_multiplier(&mut m, &[("a", a), ("q", q), ("mu", 0.01)]);
+    let lm = log_multiplier(&m, &[("a", a), ("q", q), ("mu", 0.01)]);
     assert!(lm.abs() < 1e-6, "rho = {rho}, theta0 = {th}: ln|mu| = {lm}");
 }
 

@@ -10,9 +10,9 @@
 //!     mu = zeta rho  (y'' + 2 mu y' + (a - 2 q cos 2 tau) y = 0).
 
 use crate::common::params;
+use hamel::analysis::boundary::{boundaries, CrossingKind};
 use hamel::analysis::compose::mathieu_form;
 use hamel::analysis::modes::{modes, ModesSettings};
-use hamel::analysis::stability::{stability_boundaries, Evaluator, PointSettings, StabilityKind};
 use hamel::session::{ModelSpec, Session};
 use hamel_mech::{BuildOptions, Method};
 use hamel_num::boundary::BoundaryOptions;
@@ -65,7 +65,7 @@ fn constant_rate_steady_radius_and_divergence() {
     let mut spec = ModelSpec::new("sprung-pendulum");
     spec.prescribe = vec![("theta".into(), "Omega*t".into())];
     spec.set = vec![("Omega".into(), 6.0), ("g".into(), 0.0)];
-    let mut s = Session::load(&spec).unwrap();
+    let s = Session::load(&spec).unwrap();
     let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
     let p = params(&s, &[]);
     let rep = modes(&s, &x0, &p, &ModesSettings::default()).unwrap();
@@ -79,10 +79,19 @@ fn constant_rate_steady_radius_and_divergence() {
     // omega_eff = sqrt(64) = 8 rad/s (undamped natural frequency of the radial mode)
     let wn = rep.result.modes[0].natural_frequency_rad_s;
     assert!((wn - 8.0).abs() < 1e-9, "{wn}");
-    let ev = Evaluator::new(&mut s, &x0, StabilityKind::Modes, &PointSettings::default()).unwrap();
-    let b = stability_boundaries(&ev, &p, "Omega", 0.0, 20.0, &BoundaryOptions::default()).unwrap();
+    let b = boundaries(
+        &ModesSettings::default(),
+        &s,
+        &x0,
+        &p,
+        "Omega",
+        0.0,
+        20.0,
+        &BoundaryOptions::default(),
+    )
+    .unwrap();
     assert_eq!(b.crossings.len(), 1);
-    assert_eq!(b.crossings[0].kind, "divergence");
+    assert_eq!(b.crossings[0].kind, CrossingKind::Divergence);
     assert!((b.crossings[0].value - 10.0).abs() < 1e-7);
 }
 

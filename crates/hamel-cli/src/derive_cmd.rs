@@ -20,7 +20,7 @@
 use clap::Args;
 use hamel_mech::linearize::{linearize, Linearized};
 use hamel_mech::matrix_util::subs_all;
-use hamel_mech::{derive, BuildOptions, EquationsOfMotion, Method, System};
+use hamel_mech::{EquationsOfMotion, Method, System};
 use hamel_sym::print::{to_latex, to_text};
 use hamel_sym::{Context, ExprId};
 use serde_json::{json, Map, Value};
@@ -46,7 +46,7 @@ pub struct DeriveArgs {
     /// Prescribe a coordinate's motion, COORD=EXPRESSION in t (e.g. 'theta=Omega*t'); repeatable.
     #[arg(long, value_name = "COORD=MOTION")]
     pub prescribe: Vec<String>,
-    /// Set a parameter value, NAME=VALUE (SI); repeatable.
+    /// Set a parameter value, NAME=VALUE (SI; the value may be an expression of numbers, e.g. `2*pi`); repeatable.
     #[arg(long, value_name = "NAME=VALUE")]
     pub set: Vec<String>,
 }
@@ -58,16 +58,11 @@ pub enum DeriveError {
         flag: &'static str,
         given: String,
     },
-    Number {
-        name: String,
-        value: String,
-    },
     AtValue {
         name: String,
         value: String,
         message: String,
     },
-    Method(String),
     Codegen(String),
 }
 
@@ -77,18 +72,11 @@ impl std::fmt::Display for DeriveError {
             DeriveError::Pair { flag, given } => {
                 write!(f, "--{flag} `{given}`: expected NAME=VALUE")
             }
-            DeriveError::Number { name, value } => {
-                write!(f, "--set {name}: `{value}` is not a number")
-            }
             DeriveError::AtValue {
                 name,
                 value,
                 message,
             } => write!(f, "--at {name}: cannot parse `{value}`: {message}"),
-            DeriveError::Method(m) => write!(
-                f,
-                "unknown method `{m}` (expected lagrange, whittaker, olsen or quasi)"
-            ),
             DeriveError::Codegen(m) => write!(f, "cannot generate Rust source: {m}"),
         }
     }
@@ -118,24 +106,17 @@ pub struct Derived {
 
 /// Load, build and derive as the arguments say.
 pub fn derive_from_args(args: &DeriveArgs) -> Result<Derived, Box<dyn Error>> {
-    let method =
-        Method::from_name(&args.method).ok_or_else(|| DeriveError::Method(args.method.clone()))?;
-    let mut opts = BuildOptions::default();
-    for s in &args.set {
-        let (n, v) = split_pair("set", s)?;
-        let x: f64 = v.parse().map_err(|_| DeriveError::Number {
-            name: n.clone(),
-            value: v.clone(),
-        })?;
-        opts.set.push((n, x));
-    }
-    for s in &args.prescribe {
-        opts.prescribe.push(split_pair("prescribe", s)?);
-    }
-    let model = hamel_mech::builtin::load(&args.model)?;
-    let mut ctx = Context::new();
-    let sys = model.build(&mut ctx, &opts)?;
-    let eom = derive(&mut ctx, &sys, method)?;
+    // the same path as every other command: one reading of `--set` (expressions such as
+    // `2*pi` allowed), one loader, one derivation driver
+    let model_args = crate::model_args::ModelArgs {
+        model: args.model.clone(),
+        method: args.method.clone(),
+        set: args.set.clone(),
+        prescribe: args.prescribe.clone(),
+        initial: Vec::new(),
+    };
+    let spec = model_args.spec()?;
+    let (_model, mut ctx, sys, eom) = hamel::session::derive_symbolic(&spec)?;
     let linear = if args.linearize {
         let mut point = Vec::new();
         for s in &args.at {

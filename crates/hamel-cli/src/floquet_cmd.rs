@@ -12,12 +12,8 @@ use std::error::Error;
 pub struct FloquetArgs {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The period (s); inferred from the equations when absent.
-    #[arg(long)]
-    pub period: Option<f64>,
-    /// Relative tolerance of the variational integration.
-    #[arg(long, default_value_t = 1e-10)]
-    pub rtol: f64,
+    #[command(flatten)]
+    pub settings: FloquetSettings,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
@@ -26,14 +22,8 @@ pub struct FloquetArgs {
 }
 
 pub fn run(args: FloquetArgs) -> Result<(), Box<dyn Error>> {
-    let (mut session, x0) = args.model.load()?;
-    let settings = FloquetSettings {
-        period: args.period,
-        rtol: args.rtol,
-        ..FloquetSettings::default()
-    };
-    let params = session.params.clone();
-    let rep = floquet(&mut session, &x0, &params, &settings)?;
+    let (session, x0) = args.model.load()?;
+    let rep = floquet(&session, &x0, &session.params, &args.settings)?;
     if args.out.out.is_some() {
         let path = out_dir(&args.out, session.name(), "floquet");
         prepare_parent(&path)?;

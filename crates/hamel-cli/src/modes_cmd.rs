@@ -13,9 +13,8 @@ use std::error::Error;
 pub struct ModesArgs {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Take the modes about the initial state as given (no Newton).
-    #[arg(long)]
-    pub no_equilibrium: bool,
+    #[command(flatten)]
+    pub settings: ModesSettings,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
@@ -25,11 +24,10 @@ pub struct ModesArgs {
 
 pub fn run(args: ModesArgs) -> Result<(), Box<dyn Error>> {
     let (session, x0) = args.model.load()?;
-    let settings = ModesSettings {
-        equilibrium: !args.no_equilibrium,
-        ..ModesSettings::default()
-    };
-    let rep = modes(&session, &x0, &session.params, &settings)?;
+    let rep = modes(&session, &x0, &session.params, &args.settings)?;
+    for w in &rep.warnings {
+        eprintln!("warning: {w}");
+    }
     if args.out.out.is_some() {
         let path = out_dir(&args.out, session.name(), "modes");
         prepare_parent(&path)?;

@@ -4,7 +4,7 @@
 
 use crate::model_args::{out_dir, prepare_parent, ModelArgs, OutArgs};
 use clap::Args;
-use hamel::analysis::simulate::{simulate, OdeMethod, SimulateOptions};
+use hamel::analysis::simulate::{simulate, SimulateOptions};
 use hamel::results::OutputDir;
 use std::error::Error;
 
@@ -12,21 +12,8 @@ use std::error::Error;
 pub struct SimulateArgs {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// End time (s).
-    #[arg(long)]
-    pub t_end: f64,
-    /// Integrator: dop853 (default), dopri5, radau5 (stiff).
-    #[arg(long, default_value = "dop853")]
-    pub integrator: String,
-    /// Relative tolerance.
-    #[arg(long, default_value_t = 1e-9)]
-    pub rtol: f64,
-    /// Absolute tolerance.
-    #[arg(long, default_value_t = 1e-12)]
-    pub atol: f64,
-    /// Output samples (equally spaced; taken from the dense output).
-    #[arg(long, default_value_t = 2001)]
-    pub samples: usize,
+    #[command(flatten)]
+    pub settings: SimulateOptions,
     /// Print the final state as JSON (files are written only with --out).
     #[arg(long)]
     pub json: bool,
@@ -36,19 +23,7 @@ pub struct SimulateArgs {
 
 pub fn run(args: SimulateArgs) -> Result<(), Box<dyn Error>> {
     let (session, x0) = args.model.load()?;
-    let method = OdeMethod::from_name(&args.integrator).ok_or_else(|| {
-        format!(
-            "--integrator `{}`: expected dop853, dopri5 or radau5",
-            args.integrator
-        )
-    })?;
-    let opts = SimulateOptions {
-        method,
-        rtol: args.rtol,
-        atol: args.atol,
-        samples: args.samples,
-        ..SimulateOptions::until(args.t_end)
-    };
+    let opts = args.settings.clone();
     let sim = simulate(&session, &x0, &session.params, &opts)?;
     if !args.json || args.out.out.is_some() {
         let path = out_dir(&args.out, session.name(), "simulate");

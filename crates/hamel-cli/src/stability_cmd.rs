@@ -10,46 +10,53 @@
 //! - `chart ANALYSIS MODEL --x name=a:b:n --y name=c:d:m`: the stable/unstable map with the
 //!   largest growth rate or log multiplier per cell, as CSV and as an image with the
 //!   boundaries traced.
+//!
+//! Every point of these is the single-point analysis (`hamel modes`, `hamel floquet`) with the
+//! same options and defaults: the options of both analyses are accepted here, and the named
+//! analysis reads its own.
 
 use crate::model_args::{out_dir, prepare_parent, ModelArgs, OutArgs};
 use clap::Args;
-use hamel::analysis::stability::{
-    stability_boundaries, stability_chart, stability_sweep, Evaluator, PointSettings, StabilityKind,
-};
+use hamel::analysis::chart::chart;
+use hamel::analysis::floquet::FloquetSettings;
+use hamel::analysis::modes::ModesSettings;
+use hamel::analysis::point::{PointAnalysis, StabilityAnalysis, WithAnalysis};
+use hamel::analysis::sweep::sweep;
+use hamel::analysis::sweep::DEFAULT_SWEEP_POINTS;
+use hamel::analysis::AnalysisError;
+use hamel::case::BoundaryJob;
 use hamel::progress::ProgressBar;
 use hamel::results::OutputDir;
-use hamel::spec::{parse_interval, parse_range};
+use hamel::session::Session;
+use hamel::spec::{parse_increasing_range, parse_range, parse_range_or_interval};
 use hamel_num::boundary::BoundaryOptions;
+use hamel_num::sweep::ParamRange;
 use std::error::Error;
 
-/// Options of the per-point analysis.
+/// The options of every point analysis; the named one reads its own.
 #[derive(Args, Debug, Clone)]
 pub struct PointArgs {
-    /// The period (s) for floquet; inferred from the equations when absent.
-    #[arg(long)]
-    pub period: Option<f64>,
-    /// Relative tolerance of the Floquet integration.
-    #[arg(long, default_value_t = 1e-11)]
-    pub rtol: f64,
-    /// Modes about the initial state as given (no Newton equilibrium).
-    #[arg(long)]
-    pub no_equilibrium: bool,
+    #[command(flatten)]
+    pub modes: ModesSettings,
+    #[command(flatten)]
+    pub floquet: FloquetSettings,
 }
 
 impl PointArgs {
-    fn settings(&self) -> PointSettings {
-        PointSettings {
-            equilibrium: !self.no_equilibrium,
-            period: self.period,
-            rtol: self.rtol,
-            ..PointSettings::default()
+    /// The analysis named `name` with its settings from the command line.
+    pub fn analysis(&self, name: &str) -> Result<StabilityAnalysis, Box<dyn Error>> {
+        match StabilityAnalysis::from_name(name) {
+            Some(StabilityAnalysis::Modes(_)) => Ok(StabilityAnalysis::Modes(self.modes.clone())),
+            Some(StabilityAnalysis::Floquet(_)) => {
+                Ok(StabilityAnalysis::Floquet(self.floquet.clone()))
+            }
+            None => Err(format!(
+                "ANALYSIS `{name}`: expected one of {}",
+                StabilityAnalysis::NAMES.join(", ")
+            )
+            .into()),
         }
     }
-}
-
-fn kind(s: &str) -> Result<StabilityKind, Box<dyn Error>> {
-    StabilityKind::from_name(s)
-        .ok_or_else(|| format!("ANALYSIS `{s}`: expected `modes` or `floquet`").into())
 }
 
 #[derive(Args, Debug)]
@@ -58,31 +65,67 @@ pub struct SweepArgs {
     pub analysis: String,
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The parameter and its range: `--vary name=start:stop:count`.
+    /// The parameter and its range: `--vary name=start:stop:count`, or `name=lo:hi` for 51
+    /// points.
     #[arg(long)]
     pub vary: String,
     #[command(flatten)]
     pub point: PointArgs,
+    /// Output folder (default `hamel-out/MODEL-sweep`, which must not exist yet: give `--out`
+    /// or `--force` to run again).
     #[command(flatten)]
     pub out: OutArgs,
 }
 
+struct SweepJob<'a> {
+    session: &'a Session,
+    x0: &'a [f64],
+    name: &'a str,
+    range: &'a ParamRange,
+    path: std::path::PathBuf,
+    out: &'a OutArgs,
+}
+
+impl WithAnalysis for SweepJob<'_> {
+    type Output = Result<std::path::PathBuf, Box<dyn Error>>;
+    fn run<A: PointAnalysis>(self, a: &A) -> Self::Output {
+        let bar = ProgressBar::new(
+            self.range.count,
+            format!("sweep {}", self.name),
+            self.out.quiet,
+        );
+        let cb = bar.callback();
+        let sw = sweep(
+            a,
+            self.session,
+            self.x0,
+            &self.session.params,
+            self.name,
+            self.range,
+            Some(&cb),
+        )?;
+        bar.finish_and_clear();
+        prepare_parent(&self.path)?;
+        let out = OutputDir::create(&self.path, self.out.force)?;
+        sw.write(&out, "sweep")?;
+        Ok(out.finish()?)
+    }
+}
+
 pub fn run_sweep(args: SweepArgs) -> Result<(), Box<dyn Error>> {
-    let kind = kind(&args.analysis)?;
-    let (name, range) = parse_range("--vary", &args.vary)?;
-    let (mut session, x0) = args.model.load_varying(&[(&name, range.start)])?;
+    let analysis = args.point.analysis(&args.analysis)?;
+    let (name, range) = parse_range_or_interval("--vary", &args.vary, DEFAULT_SWEEP_POINTS)?;
+    let (session, x0) = args.model.load_varying(&[(&name, range.start)])?;
     session.param_index(&name)?;
-    let params = session.params.clone();
     let path = out_dir(&args.out, session.name(), "sweep");
-    let ev = Evaluator::new(&mut session, &x0, kind, &args.point.settings())?;
-    let bar = ProgressBar::new(range.count, format!("sweep {name}"), args.out.quiet);
-    let cb = bar.callback();
-    let sw = stability_sweep(&ev, &params, &name, &range, Some(&cb))?;
-    bar.finish_and_clear();
-    prepare_parent(&path)?;
-    let out = OutputDir::create(&path, args.out.force)?;
-    sw.write(&out, "sweep")?;
-    let done = out.finish()?;
+    let done = analysis.with(SweepJob {
+        session: &session,
+        x0: &x0,
+        name: &name,
+        range: &range,
+        path,
+        out: &args.out,
+    })?;
     println!("{}", done.display());
     Ok(())
 }
@@ -93,11 +136,11 @@ pub struct BoundaryArgs {
     pub analysis: String,
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The parameter and its interval: `--vary name=lo:hi`.
+    /// The parameter and its interval: `--vary name=lo:hi`, or `name=lo:hi:samples`.
     #[arg(long)]
     pub vary: String,
-    /// Bracketing samples over the interval.
-    #[arg(long, default_value_t = 201)]
+    /// Bracketing samples over the interval (unless `--vary` gives them).
+    #[arg(long, default_value_t = BoundaryOptions::default().samples)]
     pub samples: usize,
     #[command(flatten)]
     pub point: PointArgs,
@@ -107,17 +150,23 @@ pub struct BoundaryArgs {
 }
 
 pub fn run_boundary(args: BoundaryArgs) -> Result<(), Box<dyn Error>> {
-    let kind = kind(&args.analysis)?;
-    let (name, lo, hi) = parse_interval("--vary", &args.vary)?;
-    let (mut session, x0) = args.model.load_varying(&[(&name, lo)])?;
+    let analysis = args.point.analysis(&args.analysis)?;
+    let (name, r) = parse_increasing_range("--vary", &args.vary, args.samples)?;
+    let (lo, hi) = (r.start, r.stop);
+    let (session, x0) = args.model.load_varying(&[(&name, lo)])?;
     session.param_index(&name)?;
-    let params = session.params.clone();
-    let ev = Evaluator::new(&mut session, &x0, kind, &args.point.settings())?;
     let opts = BoundaryOptions {
-        samples: args.samples,
+        samples: r.count,
         ..BoundaryOptions::default()
     };
-    let rep = stability_boundaries(&ev, &params, &name, lo, hi, &opts)?;
+    let rep = analysis.with(BoundaryJob {
+        session: &session,
+        x0: &x0,
+        param: &name,
+        lo,
+        hi,
+        opts: &opts,
+    })?;
     if args.json {
         println!("{}", serde_json::to_string(&rep.json())?);
     } else {
@@ -125,9 +174,14 @@ pub fn run_boundary(args: BoundaryArgs) -> Result<(), Box<dyn Error>> {
             println!("no stability change for {name} in [{lo}, {hi}]");
         }
         for c in &rep.crossings {
+            let detail = if c.detail.name() == c.kind.name() {
+                String::new()
+            } else {
+                format!(" ({})", c.detail)
+            };
             println!(
-                "{name} = {:.10e}  {} ({}), {}, frequency {:.6e} Hz",
-                c.value, c.kind, c.detail, c.direction, c.frequency
+                "{name} = {:.10e}  {}{detail}, {}, frequency {:.6e} Hz",
+                c.value, c.kind, c.direction, c.frequency
             );
         }
     }
@@ -152,8 +206,40 @@ pub struct ChartArgs {
     pub out: OutArgs,
 }
 
+struct ChartJob<'a> {
+    session: &'a Session,
+    x0: &'a [f64],
+    x: (&'a str, &'a ParamRange),
+    y: (&'a str, &'a ParamRange),
+    path: std::path::PathBuf,
+    out: &'a OutArgs,
+}
+
+impl WithAnalysis for ChartJob<'_> {
+    type Output = Result<(std::path::PathBuf, f64), Box<dyn Error>>;
+    fn run<A: PointAnalysis>(self, a: &A) -> Self::Output {
+        let bar = ProgressBar::new(self.x.1.count * self.y.1.count, "chart", self.out.quiet);
+        let cb = bar.callback();
+        let ch = chart(
+            a,
+            self.session,
+            self.x0,
+            &self.session.params,
+            self.x,
+            self.y,
+            Some(&cb),
+        )
+        .map_err(|e: AnalysisError| e)?;
+        bar.finish_and_clear();
+        prepare_parent(&self.path)?;
+        let out = OutputDir::create(&self.path, self.out.force)?;
+        ch.write(&out, "chart")?;
+        Ok((out.finish()?, ch.stable_fraction()))
+    }
+}
+
 pub fn run_chart(args: ChartArgs) -> Result<(), Box<dyn Error>> {
-    let kind = kind(&args.analysis)?;
+    let analysis = args.point.analysis(&args.analysis)?;
     let (xn, xr) = parse_range("--x", &args.x)?;
     let (yn, yr) = parse_range("--y", &args.y)?;
     if xn == yn {
@@ -161,23 +247,21 @@ pub fn run_chart(args: ChartArgs) -> Result<(), Box<dyn Error>> {
             format!("--x and --y both vary `{xn}`: choose two different parameters").into(),
         );
     }
-    let (mut session, x0) = args
+    let (session, x0) = args
         .model
         .load_varying(&[(&xn, xr.start), (&yn, yr.start)])?;
     session.param_index(&xn)?;
     session.param_index(&yn)?;
-    let params = session.params.clone();
     let path = out_dir(&args.out, session.name(), "chart");
-    let ev = Evaluator::new(&mut session, &x0, kind, &args.point.settings())?;
-    let bar = ProgressBar::new(xr.count * yr.count, "chart", args.out.quiet);
-    let cb = bar.callback();
-    let ch = stability_chart(&ev, &params, (&xn, &xr), (&yn, &yr), Some(&cb))?;
-    bar.finish_and_clear();
-    prepare_parent(&path)?;
-    let out = OutputDir::create(&path, args.out.force)?;
-    ch.write(&out, "chart")?;
-    let done = out.finish()?;
-    eprintln!("stable cells: {:.2} %", 100.0 * ch.stable_fraction());
+    let (done, stable) = analysis.with(ChartJob {
+        session: &session,
+        x0: &x0,
+        x: (&xn, &xr),
+        y: (&yn, &yr),
+        path,
+        out: &args.out,
+    })?;
+    eprintln!("stable cells: {:.2} %", 100.0 * stable);
     println!("{}", done.display());
     Ok(())
 }

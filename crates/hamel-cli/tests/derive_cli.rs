@@ -124,7 +124,7 @@ fn errors_are_clear_and_exit_nonzero() {
     assert!(err.contains("no built-in model"), "{err}");
     let (ok, _, err) = hamel(&["derive", "sprung-pendulum", "--method", "newton"]);
     assert!(!ok);
-    assert!(err.contains("unknown method"), "{err}");
+    assert!(err.contains("--method `newton`: expected one of"), "{err}");
     let (ok, _, err) = hamel(&["derive", "sprung-pendulum", "--set", "mass=2"]);
     assert!(!ok);
     assert!(err.contains("`mass` is not a parameter"), "{err}");
@@ -146,4 +146,21 @@ fn models_lists_parameters_units_docs_and_sources() {
     assert!(out.contains("Olsen"), "{out}");
     let (ok, _, err) = hamel(&["models", "nope"]);
     assert!(!ok && err.contains("no built-in model"), "{err}");
+}
+
+/// `hamel derive` reads `--set` as every other command does: a value may be an expression.
+#[test]
+fn derive_set_takes_expressions_like_every_command() {
+    let (ok, out, err) = hamel(&[
+        "derive",
+        "sprung-pendulum",
+        "--format",
+        "json",
+        "--set",
+        "g=2*pi",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let g = v["parameters"]["g"]["value"].as_f64().unwrap();
+    assert!((g - 2.0 * std::f64::consts::PI).abs() < 1e-15, "{g}");
 }

@@ -37,7 +37,7 @@ fn main() {
     let mut spec = ModelSpec::new(path);
     spec.set = set;
     spec.jacobian = false;
-    let mut s = Session::load(&spec).expect("flex-4 loads");
+    let s = Session::load(&spec).expect("flex-4 loads");
     let t_load = t0.elapsed().as_secs_f64();
     let mut init: Vec<(String, f64)> = vec![
         ("psi".into(), 0.1),
@@ -58,7 +58,8 @@ fn main() {
 
     // energy E = T + V as a compiled expression, for the drift check
     let energy = {
-        let ctx = &mut s.ctx;
+        let mut ctx_copy = s.ctx.clone();
+        let ctx = &mut ctx_copy;
         let e = ctx.add(s.system.kinetic, s.system.potential);
         let mut inputs = vec![ctx.time()];
         inputs.extend_from_slice(&s.eom.coordinates);

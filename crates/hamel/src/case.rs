@@ -57,25 +57,48 @@
 //! runs = [ { label = "0.53 rad", panel = "nonlinear", set = { theta0 = 0.53 } } ]
 //! ```
 
+use crate::analysis::boundary::{boundaries, BoundaryCrossing};
+use crate::analysis::chart::chart;
 use crate::analysis::compose::{
     boundary_curve, compare, linear_form, BoundaryCurveSpec, CompareRun,
 };
 use crate::analysis::floquet::{floquet, FloquetSettings};
 use crate::analysis::modes::{modes, ModesSettings};
-use crate::analysis::simulate::{simulate, OdeMethod, SimulateOptions};
-use crate::analysis::stability::{
-    stability_boundaries, stability_chart, stability_sweep, Evaluator, PointSettings, StabilityKind,
-};
+use crate::analysis::point::{PointAnalysis, StabilityAnalysis, WithAnalysis};
+use crate::analysis::simulate::{simulate, SimulateOptions};
+use crate::analysis::sweep::sweep;
+use crate::analysis::sweep::DEFAULT_SWEEP_POINTS;
 use crate::analysis::AnalysisError;
 use crate::results::{OutputDir, OutputError};
-use crate::session::{ModelSpec, Session};
-use crate::spec::{parse_interval, parse_range, SpecError};
+use crate::session::{ModelCache, ModelSpec, Session};
+use crate::spec::{
+    parse_increasing_range, parse_interval, parse_range, parse_range_or_interval, SpecError,
+};
 use hamel_mech::Method;
 use hamel_num::boundary::BoundaryOptions;
-use serde::Deserialize;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// One problem of a case file: where (line, key) and what.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseProblem {
+    pub line: Option<usize>,
+    /// Where in the file: `analysis 2 (\`divergence\`)`, `set`, …
+    pub at: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for CaseProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.line {
+            Some(l) => write!(f, "line {l}: {}: {}", self.at, self.message),
+            None => write!(f, "{}: {}", self.at, self.message),
+        }
+    }
+}
 
 /// Errors of a case run. Each names the case file and, where it applies, the analysis.
 #[derive(Debug, thiserror::Error)]
@@ -86,8 +109,11 @@ pub enum CaseError {
         #[source]
         source: std::io::Error,
     },
-    #[error("case file `{path}`: {message}")]
-    Parse { path: String, message: String },
+    #[error("case file `{path}`: {}", if .problems.len() == 1 { .problems[0].to_string() } else { format!("{} problems:\n  {}", .problems.len(), .problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("\n  ")) })]
+    Problems {
+        path: String,
+        problems: Vec<CaseProblem>,
+    },
     #[error("case file `{path}`, analysis {index} (`{name}`): {message}")]
     Invalid {
         path: String,
@@ -103,6 +129,13 @@ pub enum CaseError {
         #[source]
         source: AnalysisError,
     },
+    #[error("case file `{path}`: {} of {total} analyses failed; the results of the others are in {}:\n  {}", .failures.len(), .output.display(), .failures.iter().map(|f| f.to_string()).collect::<Vec<_>>().join("\n  "))]
+    Failed {
+        path: String,
+        output: PathBuf,
+        total: usize,
+        failures: Vec<CaseError>,
+    },
     #[error(transparent)]
     Output(#[from] OutputError),
 }
@@ -110,108 +143,353 @@ pub enum CaseError {
 /// Model-level settings, at the top of a case and as per-analysis overrides.
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Setup {
-    model: Option<String>,
-    method: Option<String>,
+pub struct Setup {
+    /// A built-in model name or a TOML path relative to the case file.
+    pub model: Option<String>,
+    /// lagrange | whittaker | olsen | quasi.
+    pub method: Option<String>,
+    /// Parameter values (SI).
     #[serde(default)]
-    set: BTreeMap<String, f64>,
+    pub set: BTreeMap<String, f64>,
+    /// Prescribed motions.
     #[serde(default)]
-    prescribe: BTreeMap<String, String>,
+    pub prescribe: BTreeMap<String, String>,
+    /// Initial state (unnamed states start at 0).
     #[serde(default)]
-    initial: BTreeMap<String, f64>,
+    pub initial: BTreeMap<String, f64>,
 }
 
-/// One `[[analysis]]` entry.
+impl Setup {
+    /// `self` with `over`'s entries on top.
+    fn overridden(&self, over: &Setup) -> Setup {
+        let mut s = self.clone();
+        if over.model.is_some() {
+            s.model = over.model.clone();
+        }
+        if over.method.is_some() {
+            s.method = over.method.clone();
+        }
+        s.set.extend(over.set.clone());
+        s.prescribe.extend(over.prescribe.clone());
+        s.initial.extend(over.initial.clone());
+        s
+    }
+}
+
+/// `sweep`: a stability analysis at every value of a range.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct AnalysisEntry {
-    pub kind: String,
-    pub name: Option<String>,
-    model: Option<String>,
-    method: Option<String>,
+pub struct SweepSpec {
+    /// `modes` or `floquet`.
+    pub stability: String,
+    /// `NAME=START:STOP:COUNT`.
+    pub vary: String,
+}
+
+/// `boundary`: every stability boundary of one parameter in an interval.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundarySpec {
+    pub stability: String,
+    /// `NAME=LO:HI`.
+    pub vary: String,
+    /// Bracketing samples over the interval.
+    pub samples: Option<usize>,
+}
+
+/// `chart`: a stability chart over two parameters, optionally with boundaries traced in `y`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChartSpec {
+    pub stability: String,
+    /// `NAME=START:STOP:COUNT` (horizontal).
+    pub x: String,
+    /// `NAME=START:STOP:COUNT` (vertical).
+    pub y: String,
+    /// `X=START:STOP:COUNT`: trace the boundaries in y at these x values.
+    pub trace: Option<String>,
+    /// Bracketing samples of the traced boundaries.
+    pub samples: Option<usize>,
+}
+
+/// `boundary_curve`: every boundary in an inner parameter at each value of an outer one.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundaryCurveEntry {
+    pub stability: String,
+    /// Outer `NAME=START:STOP:COUNT`.
+    pub over: String,
+    /// Inner `NAME=LO:HI`.
+    pub vary: String,
+    pub samples: Option<usize>,
+    /// Parameters set from the outer one (`zeta = "0.01/rho"`).
     #[serde(default)]
-    set: BTreeMap<String, f64>,
+    pub tie: BTreeMap<String, String>,
+    /// Named closed forms drawn beside the computed boundaries.
     #[serde(default)]
-    prescribe: BTreeMap<String, String>,
-    #[serde(default)]
-    initial: BTreeMap<String, f64>,
-    t_end: Option<f64>,
-    t_start: Option<f64>,
-    integrator: Option<String>,
-    rtol: Option<f64>,
-    atol: Option<f64>,
-    samples: Option<usize>,
-    period: Option<f64>,
-    equilibrium: Option<bool>,
-    stability: Option<String>,
-    vary: Option<String>,
-    x: Option<String>,
-    y: Option<String>,
-    // composed analyses (crate::analysis::compose)
-    trace: Option<String>,
-    over: Option<String>,
-    #[serde(default)]
-    tie: BTreeMap<String, String>,
-    #[serde(default)]
-    reference: BTreeMap<String, String>,
-    #[serde(default)]
-    runs: Vec<RunEntry>,
-    state: Option<String>,
-    columns: Option<usize>,
-    frequency: Option<String>,
+    pub reference: BTreeMap<String, String>,
+}
+
+/// `linear_form`: M, C, K printed symbolically (and the Mathieu form).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearFormSpec {
+    /// An expression: print the Mathieu form a, q, mu in tau = frequency*t.
+    pub frequency: Option<String>,
+}
+
+/// `compare`: simulations side by side.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompareSpec {
+    pub runs: Vec<RunEntry>,
+    /// The state plotted.
+    pub state: String,
+    /// Panel columns (0: automatic).
+    pub columns: Option<usize>,
 }
 
 /// One simulation of a `compare` analysis.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RunEntry {
-    label: String,
+pub struct RunEntry {
+    pub label: String,
     #[serde(default)]
-    panel: String,
-    model: Option<String>,
+    pub panel: String,
+    pub model: Option<String>,
     #[serde(default)]
-    set: BTreeMap<String, f64>,
+    pub set: BTreeMap<String, f64>,
     #[serde(default)]
-    prescribe: BTreeMap<String, String>,
+    pub prescribe: BTreeMap<String, String>,
     #[serde(default)]
-    initial: BTreeMap<String, f64>,
+    pub initial: BTreeMap<String, f64>,
+}
+
+/// One `[[analysis]]` entry, typed by its `kind`.
+#[derive(Clone, Debug)]
+pub enum AnalysisSpec {
+    Simulate(SimulateOptions),
+    Modes(ModesSettings),
+    Floquet(FloquetSettings),
+    Sweep(SweepSpec, StabilityAnalysis),
+    Boundary(BoundarySpec, StabilityAnalysis),
+    Chart(ChartSpec, StabilityAnalysis),
+    BoundaryCurve(BoundaryCurveEntry, StabilityAnalysis),
+    LinearForm(LinearFormSpec),
+    Compare(CompareSpec, SimulateOptions),
+}
+
+/// The kinds of analysis entries, with a line each for messages.
+pub const KINDS: [&str; 9] = [
+    "simulate",
+    "modes",
+    "floquet",
+    "sweep",
+    "boundary",
+    "chart",
+    "boundary_curve",
+    "linear_form",
+    "compare",
+];
+
+impl AnalysisSpec {
+    /// The entry's `kind`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            AnalysisSpec::Simulate(_) => "simulate",
+            AnalysisSpec::Modes(_) => "modes",
+            AnalysisSpec::Floquet(_) => "floquet",
+            AnalysisSpec::Sweep(..) => "sweep",
+            AnalysisSpec::Boundary(..) => "boundary",
+            AnalysisSpec::Chart(..) => "chart",
+            AnalysisSpec::BoundaryCurve(..) => "boundary_curve",
+            AnalysisSpec::LinearForm(_) => "linear_form",
+            AnalysisSpec::Compare(..) => "compare",
+        }
+    }
+}
+
+/// One `[[analysis]]` entry.
+#[derive(Clone, Debug)]
+pub struct AnalysisEntry {
+    pub name: Option<String>,
+    /// Overrides of the case's model settings for this entry.
+    pub setup: Setup,
+    pub spec: AnalysisSpec,
 }
 
 /// A parsed case file.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Debug)]
 pub struct Case {
     pub name: Option<String>,
     pub description: Option<String>,
-    model: String,
-    method: Option<String>,
-    #[serde(default)]
-    set: BTreeMap<String, f64>,
-    #[serde(default)]
-    prescribe: BTreeMap<String, String>,
-    #[serde(default)]
-    initial: BTreeMap<String, f64>,
-    #[serde(default, rename = "analysis")]
+    /// The model settings every analysis starts from (`model` is required).
+    pub setup: Setup,
     pub analyses: Vec<AnalysisEntry>,
-    #[serde(skip)]
     path: PathBuf,
+    text: String,
+}
+
+/// The result of one analysis, typed; [`std::fmt::Display`] gives the summary line.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Outcome {
+    Simulated {
+        t_final: f64,
+        final_state: Vec<(String, f64)>,
+    },
+    Modes {
+        stable: bool,
+        max_growth_rate: f64,
+    },
+    Floquet {
+        stable: bool,
+        max_abs_multiplier: f64,
+        period: f64,
+    },
+    Swept {
+        points: usize,
+        unstable: usize,
+    },
+    Boundaries {
+        parameter: String,
+        crossings: Vec<BoundaryCrossing>,
+    },
+    Chart {
+        stable_fraction: f64,
+        /// Boundaries traced and at how many x values.
+        traced: Option<(usize, usize)>,
+        x_parameter: String,
+    },
+    BoundaryCurve {
+        outer: String,
+        inner: String,
+        values: usize,
+        unstable_at: usize,
+        smallest_unstable: f64,
+    },
+    LinearForm {
+        lines: Vec<(String, String)>,
+    },
+    Compared {
+        /// `(label, panel, envelope growth 1/s)`.
+        runs: Vec<(String, String, f64)>,
+    },
+    Failed {
+        error: String,
+    },
+}
+
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let verdict = |s: bool| if s { "stable" } else { "unstable" };
+        match self {
+            Outcome::Simulated {
+                t_final,
+                final_state,
+            } => {
+                let last: Vec<String> = final_state
+                    .iter()
+                    .take(3)
+                    .map(|(n, v)| format!("{n} = {v:.6}"))
+                    .collect();
+                write!(f, "t = {t_final}: {}", last.join(", "))
+            }
+            Outcome::Modes {
+                stable,
+                max_growth_rate,
+            } => write!(
+                f,
+                "{}, max Re = {max_growth_rate:.6e} 1/s",
+                verdict(*stable)
+            ),
+            Outcome::Floquet {
+                stable,
+                max_abs_multiplier,
+                period,
+            } => write!(
+                f,
+                "{}, max |mu| = {max_abs_multiplier:.9}, T = {period:.6} s",
+                verdict(*stable)
+            ),
+            Outcome::Swept { points, unstable } => {
+                write!(f, "{points} points, {unstable} unstable")
+            }
+            Outcome::Boundaries {
+                parameter,
+                crossings,
+            } => {
+                if crossings.is_empty() {
+                    return write!(f, "no stability change");
+                }
+                let s: Vec<String> = crossings
+                    .iter()
+                    .map(|c| format!("{} at {parameter} = {:.9}", c.kind, c.value))
+                    .collect();
+                write!(f, "{}", s.join("; "))
+            }
+            Outcome::Chart {
+                stable_fraction,
+                traced,
+                x_parameter,
+            } => {
+                write!(f, "{:.2} % of cells stable", 100.0 * stable_fraction)?;
+                if let Some((n, at)) = traced {
+                    write!(f, ", {n} boundaries traced at {at} values of {x_parameter}")?;
+                }
+                Ok(())
+            }
+            Outcome::BoundaryCurve {
+                outer,
+                inner,
+                values,
+                unstable_at,
+                smallest_unstable,
+            } => write!(
+                f,
+                "{values} values of {outer}: unstable somewhere in {inner} at {unstable_at}; smallest unstable {inner} = {smallest_unstable:.6}"
+            ),
+            Outcome::LinearForm { lines } => {
+                let s: Vec<String> = lines
+                    .iter()
+                    .skip(3)
+                    .map(|(n, e)| format!("{n} = {e}"))
+                    .collect();
+                write!(f, "{}", s.join("; "))
+            }
+            Outcome::Compared { runs } => {
+                let s: Vec<String> = runs
+                    .iter()
+                    .map(|(l, p, g)| format!("{l} [{p}]: envelope growth {g:.4} 1/s"))
+                    .collect();
+                write!(f, "{}", s.join("; "))
+            }
+            Outcome::Failed { error } => write!(f, "FAILED: {error}"),
+        }
+    }
 }
 
 /// One line of the run summary.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct SummaryRow {
     pub name: String,
     pub kind: String,
+    /// The summary line (as printed).
     pub result: String,
+    /// The typed result.
+    pub outcome: Outcome,
     pub seconds: f64,
 }
 
 /// What a run produced.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct CaseSummary {
     pub case: String,
     pub output: PathBuf,
     pub rows: Vec<SummaryRow>,
+    /// How many models were derived and compiled (analyses that differ only in parameter
+    /// values share one).
+    pub derivations: usize,
 }
 
 impl CaseSummary {
@@ -225,12 +503,12 @@ impl CaseSummary {
             .unwrap_or(4)
             .max(8);
         let mut s = format!(
-            "{:<w$}  {:<9}  {:>8}  result\n",
+            "{:<w$}  {:<14}  {:>8}  result\n",
             "analysis", "kind", "time [s]"
         );
         for r in &self.rows {
             s.push_str(&format!(
-                "{:<w$}  {:<9}  {:>8.3}  {}\n",
+                "{:<w$}  {:<14}  {:>8.3}  {}\n",
                 r.name, r.kind, r.seconds, r.result
             ));
         }
@@ -249,193 +527,437 @@ fn is_file_name(name: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
 }
 
-const KEYS: &[(&str, &[&str])] = &[
-    (
-        "simulate",
-        &["t_end", "t_start", "integrator", "rtol", "atol", "samples"],
-    ),
-    ("modes", &["equilibrium"]),
-    ("floquet", &["period", "rtol"]),
-    (
-        "sweep",
-        &["stability", "vary", "period", "rtol", "equilibrium"],
-    ),
-    (
-        "boundary",
-        &[
-            "stability",
-            "vary",
-            "samples",
-            "period",
-            "rtol",
-            "equilibrium",
-        ],
-    ),
-    (
-        "chart",
-        &[
-            "stability",
-            "x",
-            "y",
-            "period",
-            "rtol",
-            "equilibrium",
-            "trace",
-            "samples",
-        ],
-    ),
-    (
-        "boundary_curve",
-        &[
-            "stability",
-            "over",
-            "vary",
-            "samples",
-            "tie",
-            "reference",
-            "period",
-            "rtol",
-            "equilibrium",
-        ],
-    ),
-    ("linear_form", &["frequency"]),
-    (
-        "compare",
-        &[
-            "runs",
-            "state",
-            "columns",
-            "t_end",
-            "t_start",
-            "integrator",
-            "rtol",
-            "atol",
-            "samples",
-        ],
-    ),
-];
+/// The field names serde reads for `T` (a struct), straight from its derived `Deserialize`,
+/// so the keys a case entry accepts are never listed by hand.
+pub fn fields_of<T: DeserializeOwned>() -> &'static [&'static str] {
+    struct Probe<'a>(&'a mut &'static [&'static str]);
+    #[derive(Debug)]
+    struct Stop;
+    impl std::fmt::Display for Stop {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("probe")
+        }
+    }
+    impl std::error::Error for Stop {}
+    impl serde::de::Error for Stop {
+        fn custom<M: std::fmt::Display>(_: M) -> Self {
+            Stop
+        }
+    }
+    impl<'de> serde::Deserializer<'de> for Probe<'_> {
+        type Error = Stop;
+        fn deserialize_any<V: serde::de::Visitor<'de>>(self, _: V) -> Result<V::Value, Stop> {
+            Err(Stop)
+        }
+        fn deserialize_struct<V: serde::de::Visitor<'de>>(
+            self,
+            _name: &'static str,
+            fields: &'static [&'static str],
+            _visitor: V,
+        ) -> Result<V::Value, Stop> {
+            *self.0 = fields;
+            Err(Stop)
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+            bytes byte_buf option unit unit_struct newtype_struct seq tuple
+            tuple_struct map enum identifier ignored_any
+        }
+    }
+    let mut fields: &'static [&'static str] = &[];
+    let _ = T::deserialize(Probe(&mut fields));
+    fields
+}
 
-impl AnalysisEntry {
-    /// The integration settings of a `simulate` or `compare` entry (`t_end` required).
-    fn simulate_options(&self, kind: &str) -> Result<SimulateOptions, String> {
-        let t_end = self
-            .t_end
-            .ok_or_else(|| format!("`{kind}` needs `t_end` (s)"))?;
-        let mut o = SimulateOptions::until(t_end);
-        if let Some(v) = self.t_start {
-            o.t_start = v;
-        }
-        if let Some(m) = &self.integrator {
-            o.method = OdeMethod::from_name(m)
-                .ok_or_else(|| format!("integrator `{m}`: expected dop853, dopri5 or radau5"))?;
-        }
-        if let Some(v) = self.rtol {
-            o.rtol = v;
-        }
-        if let Some(v) = self.atol {
-            o.atol = v;
-        }
-        if let Some(v) = self.samples {
-            o.samples = v;
-        }
-        Ok(o)
+/// Keys every entry takes besides its kind's.
+const ENTRY_KEYS: [&str; 2] = ["kind", "name"];
+
+/// Reads one entry's table into typed parts, collecting every problem.
+struct EntryReader<'a> {
+    table: toml::Table,
+    at: String,
+    line: Option<usize>,
+    problems: &'a mut Vec<CaseProblem>,
+}
+
+impl EntryReader<'_> {
+    fn problem(&mut self, message: String) {
+        self.problems.push(CaseProblem {
+            line: self.line,
+            at: self.at.clone(),
+            message,
+        });
     }
 
-    fn present_keys(&self) -> Vec<&'static str> {
-        let mut v = Vec::new();
-        let mut add = |k: &'static str, p: bool| {
-            if p {
-                v.push(k)
+    /// Take the keys of `T` out of the table and deserialize them.
+    fn part<T: DeserializeOwned>(&mut self) -> Option<T> {
+        let fields = fields_of::<T>();
+        let mut sub = toml::Table::new();
+        for f in fields {
+            if let Some(v) = self.table.remove(*f) {
+                sub.insert(f.to_string(), v);
             }
-        };
-        add("t_end", self.t_end.is_some());
-        add("t_start", self.t_start.is_some());
-        add("integrator", self.integrator.is_some());
-        add("rtol", self.rtol.is_some());
-        add("atol", self.atol.is_some());
-        add("samples", self.samples.is_some());
-        add("period", self.period.is_some());
-        add("equilibrium", self.equilibrium.is_some());
-        add("stability", self.stability.is_some());
-        add("vary", self.vary.is_some());
-        add("x", self.x.is_some());
-        add("y", self.y.is_some());
-        add("trace", self.trace.is_some());
-        add("over", self.over.is_some());
-        add("tie", !self.tie.is_empty());
-        add("reference", !self.reference.is_empty());
-        add("runs", !self.runs.is_empty());
-        add("state", self.state.is_some());
-        add("columns", self.columns.is_some());
-        add("frequency", self.frequency.is_some());
-        v
+        }
+        match toml::Value::Table(sub).try_into::<T>() {
+            Ok(v) => Some(v),
+            Err(e) => {
+                let m = e.to_string();
+                self.problem(m.trim().replace('\n', " "));
+                None
+            }
+        }
+    }
+
+    /// Keys left over once every part took its own: each is a problem naming what applies.
+    fn leftovers(&mut self, kind: &str, accepted: &[&[&str]]) {
+        let keys: Vec<String> = self.table.keys().cloned().collect();
+        for k in keys {
+            let mut all: Vec<&str> = ENTRY_KEYS.to_vec();
+            for a in accepted {
+                all.extend_from_slice(a);
+            }
+            all.extend(fields_of::<Setup>());
+            self.problem(format!(
+                "key `{k}` does not apply to `{kind}` (it takes: {})",
+                all.join(", ")
+            ));
+        }
     }
 }
 
+/// The 1-based line of each `[[analysis]]` header in `text`.
+fn entry_lines(text: &str) -> Vec<usize> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| l.trim_start().starts_with("[[analysis]]"))
+        .map(|(i, _)| i + 1)
+        .collect()
+}
+
+/// Read a stability-analysis part: `stability = NAME` and that analysis's settings.
+fn stability_part(r: &mut EntryReader<'_>, stability: &str) -> Option<StabilityAnalysis> {
+    match stability {
+        "modes" => r.part::<ModesSettings>().map(StabilityAnalysis::Modes),
+        "floquet" => r.part::<FloquetSettings>().map(StabilityAnalysis::Floquet),
+        other => {
+            r.problem(format!(
+                "stability `{other}`: expected one of {}",
+                StabilityAnalysis::NAMES.join(", ")
+            ));
+            None
+        }
+    }
+}
+
+/// The settings keys of a named stability analysis (for messages).
+fn stability_fields(stability: &str) -> &'static [&'static str] {
+    match stability {
+        "modes" => fields_of::<ModesSettings>(),
+        "floquet" => fields_of::<FloquetSettings>(),
+        _ => &[],
+    }
+}
+
+fn read_entry(
+    mut table: toml::Table,
+    index: usize,
+    line: Option<usize>,
+    problems: &mut Vec<CaseProblem>,
+) -> Option<AnalysisEntry> {
+    let name = match table.remove("name") {
+        None => None,
+        Some(toml::Value::String(s)) => Some(s),
+        Some(v) => {
+            problems.push(CaseProblem {
+                line,
+                at: format!("analysis {index}"),
+                message: format!("`name` is {v}: expected a string"),
+            });
+            None
+        }
+    };
+    let at = format!(
+        "analysis {index} (`{}`)",
+        name.clone().unwrap_or_else(|| "unnamed".into())
+    );
+    let kind = match table.remove("kind") {
+        Some(toml::Value::String(s)) => s,
+        Some(v) => {
+            problems.push(CaseProblem {
+                line,
+                at,
+                message: format!("`kind` is {v}: expected one of {}", KINDS.join(", ")),
+            });
+            return None;
+        }
+        None => {
+            problems.push(CaseProblem {
+                line,
+                at,
+                message: format!("no `kind`: expected one of {}", KINDS.join(", ")),
+            });
+            return None;
+        }
+    };
+    let mut r = EntryReader {
+        table,
+        at,
+        line,
+        problems,
+    };
+    let setup = r.part::<Setup>();
+    let stab = |r: &mut EntryReader<'_>| -> String {
+        match r.table.get("stability") {
+            Some(toml::Value::String(s)) => s.clone(),
+            _ => String::new(),
+        }
+    };
+    let (spec, accepted): (Option<AnalysisSpec>, Vec<&[&str]>) = match kind.as_str() {
+        "simulate" => (
+            r.part().map(AnalysisSpec::Simulate),
+            vec![fields_of::<SimulateOptions>()],
+        ),
+        "modes" => (
+            r.part().map(AnalysisSpec::Modes),
+            vec![fields_of::<ModesSettings>()],
+        ),
+        "floquet" => (
+            r.part().map(AnalysisSpec::Floquet),
+            vec![fields_of::<FloquetSettings>()],
+        ),
+        "sweep" | "boundary" | "chart" | "boundary_curve" => {
+            let s = stab(&mut r);
+            let settings = stability_part(&mut r, &s);
+            let (spec, own) = match kind.as_str() {
+                "sweep" => (
+                    r.part::<SweepSpec>()
+                        .and_then(|p| Some(AnalysisSpec::Sweep(p, settings?))),
+                    fields_of::<SweepSpec>(),
+                ),
+                "boundary" => (
+                    r.part::<BoundarySpec>()
+                        .and_then(|p| Some(AnalysisSpec::Boundary(p, settings?))),
+                    fields_of::<BoundarySpec>(),
+                ),
+                "chart" => (
+                    r.part::<ChartSpec>()
+                        .and_then(|p| Some(AnalysisSpec::Chart(p, settings?))),
+                    fields_of::<ChartSpec>(),
+                ),
+                _ => (
+                    r.part::<BoundaryCurveEntry>()
+                        .and_then(|p| Some(AnalysisSpec::BoundaryCurve(p, settings?))),
+                    fields_of::<BoundaryCurveEntry>(),
+                ),
+            };
+            (spec, vec![own, stability_fields(&s)])
+        }
+        "linear_form" => (
+            r.part().map(AnalysisSpec::LinearForm),
+            vec![fields_of::<LinearFormSpec>()],
+        ),
+        "compare" => {
+            let c = r.part::<CompareSpec>();
+            let o = r.part::<SimulateOptions>();
+            (
+                c.zip(o).map(|(c, o)| AnalysisSpec::Compare(c, o)),
+                vec![fields_of::<CompareSpec>(), fields_of::<SimulateOptions>()],
+            )
+        }
+        other => {
+            r.problem(format!(
+                "unknown kind `{other}`; expected one of {}",
+                KINDS.join(", ")
+            ));
+            return None;
+        }
+    };
+    r.leftovers(&kind, &accepted);
+    Some(AnalysisEntry {
+        name,
+        setup: setup?,
+        spec: spec?,
+    })
+}
+
+/// Values of a model's setup as a [`ModelSpec`].
+fn model_spec(setup: &Setup) -> Result<ModelSpec, String> {
+    let method = match &setup.method {
+        None => Method::Lagrange,
+        Some(m) => Method::from_name(m)
+            .ok_or_else(|| format!("method `{m}`: expected lagrange, whittaker, olsen or quasi"))?,
+    };
+    Ok(ModelSpec {
+        model: setup.model.clone().unwrap_or_default(),
+        method,
+        set: setup.set.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+        prescribe: setup
+            .prescribe
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect(),
+        jacobian: true,
+    })
+}
+
 impl Case {
-    /// Read and check a case file: syntax, keys, kinds, the keys each kind takes.
+    /// Read and check a case file: syntax, keys, kinds, the keys each kind takes — every
+    /// problem at once, with its line.
     pub fn from_path(path: &Path) -> Result<Case, CaseError> {
-        let p = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| CaseError::Read {
-            path: p.clone(),
+            path: path.display().to_string(),
             source,
         })?;
-        let mut case: Case = toml::from_str(&text).map_err(|e| CaseError::Parse {
+        Case::from_toml_str(&text, path)
+    }
+
+    /// Read and check case-file text; `path` names the file in messages and resolves model
+    /// paths relative to it.
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Case, CaseError> {
+        let p = path.display().to_string();
+        let fail = |problems: Vec<CaseProblem>| CaseError::Problems {
             path: p.clone(),
-            message: e.to_string(),
+            problems,
+        };
+        let mut root: toml::Table = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            fail(vec![CaseProblem {
+                line,
+                at: "TOML".into(),
+                message: e.message().trim().to_string(),
+            }])
         })?;
-        case.path = path.to_path_buf();
-        if case.analyses.is_empty() {
-            return Err(CaseError::Parse {
-                path: p,
-                message: "no [[analysis]] entries: nothing to run".into(),
+        let mut problems = Vec::new();
+        let mut top = |problems: &mut Vec<CaseProblem>, key: &str| -> Option<String> {
+            match root.remove(key) {
+                None => None,
+                Some(toml::Value::String(s)) => Some(s),
+                Some(v) => {
+                    problems.push(CaseProblem {
+                        line: None,
+                        at: key.into(),
+                        message: format!("is {v}: expected a string"),
+                    });
+                    None
+                }
+            }
+        };
+        let name = top(&mut problems, "name");
+        let description = top(&mut problems, "description");
+        let analyses_value = root.remove("analysis");
+        let mut r = EntryReader {
+            table: root,
+            at: "case".into(),
+            line: None,
+            problems: &mut problems,
+        };
+        let setup = r.part::<Setup>().unwrap_or_default();
+        let leftover: Vec<String> = r.table.keys().cloned().collect();
+        for k in leftover {
+            let mut keys = vec!["name", "description", "analysis"];
+            keys.extend(fields_of::<Setup>());
+            r.problem(format!(
+                "unknown key `{k}` (a case takes: {}; analysis options go in [[analysis]] entries)",
+                keys.join(", ")
+            ));
+        }
+        if setup.model.is_none() {
+            problems.push(CaseProblem {
+                line: None,
+                at: "model".into(),
+                message: "missing: a built-in model name or a model file path".into(),
             });
         }
+        let lines = entry_lines(text);
+        let mut analyses = Vec::new();
+        match analyses_value {
+            None => problems.push(CaseProblem {
+                line: None,
+                at: "analysis".into(),
+                message: "no [[analysis]] entries: nothing to run".into(),
+            }),
+            Some(toml::Value::Array(items)) => {
+                for (i, item) in items.into_iter().enumerate() {
+                    let line = lines.get(i).copied();
+                    match item {
+                        toml::Value::Table(t) => {
+                            if let Some(e) = read_entry(t, i + 1, line, &mut problems) {
+                                analyses.push(e);
+                            }
+                        }
+                        other => problems.push(CaseProblem {
+                            line,
+                            at: format!("analysis {}", i + 1),
+                            message: format!("is {other}: expected a table"),
+                        }),
+                    }
+                }
+            }
+            Some(other) => problems.push(CaseProblem {
+                line: None,
+                at: "analysis".into(),
+                message: format!("is {other}: expected [[analysis]] tables"),
+            }),
+        }
+        let mut case = Case {
+            name,
+            description,
+            setup,
+            analyses,
+            path: path.to_path_buf(),
+            text: text.to_string(),
+        };
         if !is_file_name(&case.case_name()) {
-            return Err(CaseError::Parse {
-                path: p,
+            problems.push(CaseProblem {
+                line: None,
+                at: "name".into(),
                 message: format!(
-                    "name `{}` must use letters, digits, '-', '_' or '.' and not be `.` or `..` (it names the output folder)",
+                    "`{}` must use letters, digits, '-', '_' or '.' and not be `.` or `..` (it names the output folder)",
                     case.case_name()
                 ),
             });
         }
         let mut names = Vec::new();
-        for (i, a) in case.analyses.iter().enumerate() {
+        for i in 0..case.analyses.len() {
             let name = case.entry_name(i);
-            let invalid = |message: String| CaseError::Invalid {
-                path: p.clone(),
-                index: i + 1,
-                name: name.clone(),
-                message,
-            };
-            let Some((_, allowed)) = KEYS.iter().find(|(k, _)| *k == a.kind) else {
-                return Err(invalid(format!(
-                    "unknown kind `{}`; expected one of {}",
-                    a.kind,
-                    KEYS.iter().map(|k| k.0).collect::<Vec<_>>().join(", ")
-                )));
-            };
-            for k in a.present_keys() {
-                if !allowed.contains(&k) {
-                    return Err(invalid(format!(
-                        "key `{k}` does not apply to `{}` (it takes: {})",
-                        a.kind,
-                        allowed.join(", ")
-                    )));
-                }
-            }
+            let line = lines.get(i).copied();
+            let at = format!("analysis {} (`{name}`)", i + 1);
             if names.contains(&name) {
-                return Err(invalid(format!(
-                    "two analyses are named `{name}`: give each a unique `name`"
-                )));
+                problems.push(CaseProblem {
+                    line,
+                    at: at.clone(),
+                    message: format!("two analyses are named `{name}`: give each a unique `name`"),
+                });
             }
             if !is_file_name(&name) {
-                return Err(invalid(format!(
-                    "name `{name}` must use letters, digits, '-', '_' or '.' (it names output files)"
-                )));
+                problems.push(CaseProblem {
+                    line,
+                    at: at.clone(),
+                    message: format!(
+                        "name `{name}` must use letters, digits, '-', '_' or '.' (it names output files)"
+                    ),
+                });
+            }
+            let setup = case.setup.overridden(&case.analyses[i].setup);
+            if let Err(m) = model_spec(&setup) {
+                problems.push(CaseProblem {
+                    line,
+                    at,
+                    message: m,
+                });
             }
             names.push(name);
+        }
+        if !problems.is_empty() {
+            return Err(fail(problems));
+        }
+        // resolve model paths relative to the case file
+        case.setup.model = case.setup.model.as_deref().map(|m| case.resolve_model(m));
+        for i in 0..case.analyses.len() {
+            let m = case.analyses[i].setup.model.clone();
+            case.analyses[i].setup.model = m.map(|m| case.resolve_model(&m));
         }
         Ok(case)
     }
@@ -454,7 +976,7 @@ impl Case {
         let a = &self.analyses[i];
         a.name
             .clone()
-            .unwrap_or_else(|| format!("{}-{}", a.kind, i + 1))
+            .unwrap_or_else(|| format!("{}-{}", a.spec.kind(), i + 1))
     }
 
     /// Resolve a model reference: built-in names as they are, paths relative to the case.
@@ -471,341 +993,38 @@ impl Case {
         m.to_string()
     }
 
-    fn setup(&self, a: &AnalysisEntry) -> Setup {
-        let mut s = Setup {
-            model: Some(self.resolve_model(a.model.as_deref().unwrap_or(&self.model))),
-            method: a.method.clone().or_else(|| self.method.clone()),
-            set: self.set.clone(),
-            prescribe: self.prescribe.clone(),
-            initial: self.initial.clone(),
-        };
-        s.set.extend(a.set.clone());
-        s.prescribe.extend(a.prescribe.clone());
-        s.initial.extend(a.initial.clone());
-        s
-    }
-
-    /// Run every analysis into the folder `out` (replaced only with `force`, and only once
-    /// everything succeeded). Returns the summary.
+    /// Run every analysis into the folder `out` (replaced only with `force`). Every analysis
+    /// runs; when some fail, the others' results are kept (the summary marks the failed ones)
+    /// and [`CaseError::Failed`] is returned.
     pub fn run(
         &self,
         out: &Path,
         force: bool,
         progress: crate::analysis::ProgressFactory<'_>,
     ) -> Result<CaseSummary, CaseError> {
-        let p = self.path.display().to_string();
         let dir = OutputDir::create(out, force)?;
+        let cache = ModelCache::new();
         let mut rows = Vec::new();
+        let mut failures = Vec::new();
         for i in 0..self.analyses.len() {
-            let a = &self.analyses[i];
             let name = self.entry_name(i);
-            let wrap = |source: AnalysisError| CaseError::Analysis {
-                path: p.clone(),
-                index: i + 1,
-                name: name.clone(),
-                source,
-            };
-            let invalid = |message: String| CaseError::Invalid {
-                path: p.clone(),
-                index: i + 1,
-                name: name.clone(),
-                message,
-            };
             let start = Instant::now();
-            let setup = self.setup(a);
-            let method = match &setup.method {
-                None => Method::Lagrange,
-                Some(m) => Method::from_name(m).ok_or_else(|| {
-                    invalid(format!(
-                        "method `{m}`: expected lagrange, whittaker, olsen or quasi"
-                    ))
-                })?,
-            };
-            let spec = ModelSpec {
-                model: setup.model.clone().expect("model resolved"),
-                method,
-                set: setup.set.iter().map(|(k, v)| (k.clone(), *v)).collect(),
-                prescribe: setup
-                    .prescribe
-                    .iter()
-                    .map(|(k, v)| (k.clone(), v.clone()))
-                    .collect(),
-                jacobian: true,
-            };
-            let mut session = Session::load(&spec).map_err(|e| wrap(e.into()))?;
-            let initial: Vec<(String, f64)> =
-                setup.initial.iter().map(|(k, v)| (k.clone(), *v)).collect();
-            let x0 = session
-                .initial_state(&initial)
-                .map_err(|e| wrap(e.into()))?;
-            let params = session.params.clone();
-            let spec_err = |e: SpecError| invalid(e.to_string());
-            let point = PointSettings {
-                equilibrium: a.equilibrium.unwrap_or(true),
-                period: a.period,
-                rtol: a.rtol.unwrap_or(PointSettings::default().rtol),
-                ..PointSettings::default()
-            };
-            let stability = || -> Result<StabilityKind, CaseError> {
-                let s = a.stability.as_deref().ok_or_else(|| {
-                    invalid(format!(
-                        "`{}` needs `stability = \"modes\"` or `\"floquet\"`",
-                        a.kind
-                    ))
-                })?;
-                StabilityKind::from_name(s)
-                    .ok_or_else(|| invalid(format!("stability `{s}`: expected modes or floquet")))
-            };
-            let result = match a.kind.as_str() {
-                "simulate" => {
-                    let o = a.simulate_options("simulate").map_err(invalid)?;
-                    let sim = simulate(&session, &x0, &params, &o).map_err(wrap)?;
-                    sim.write(&dir, &name).map_err(wrap)?;
-                    let last: Vec<String> = sim
-                        .state_names
-                        .iter()
-                        .zip(&sim.x_final)
-                        .take(3)
-                        .map(|(n, v)| format!("{n} = {v:.6}"))
-                        .collect();
-                    format!("t = {}: {}", sim.t_final, last.join(", "))
-                }
-                "modes" => {
-                    let st = ModesSettings {
-                        equilibrium: a.equilibrium.unwrap_or(true),
-                        ..ModesSettings::default()
+            let a = &self.analyses[i];
+            let outcome = match self.run_one(i, &name, &cache, &dir, progress) {
+                Ok(o) => o,
+                Err(e) => {
+                    let o = Outcome::Failed {
+                        error: e.to_string(),
                     };
-                    let rep = modes(&session, &x0, &params, &st).map_err(wrap)?;
-                    rep.write(&dir, &name).map_err(wrap)?;
-                    format!(
-                        "{}, max Re = {:.6e} 1/s",
-                        if rep.result.stable {
-                            "stable"
-                        } else {
-                            "unstable"
-                        },
-                        rep.result.max_growth_rate
-                    )
+                    failures.push(e);
+                    o
                 }
-                "floquet" => {
-                    let st = FloquetSettings {
-                        period: a.period,
-                        rtol: a.rtol.unwrap_or(FloquetSettings::default().rtol),
-                        ..FloquetSettings::default()
-                    };
-                    let rep = floquet(&mut session, &x0, &params, &st).map_err(wrap)?;
-                    rep.write(&dir, &name).map_err(wrap)?;
-                    format!(
-                        "{}, max |mu| = {:.9}, T = {:.6} s",
-                        if rep.stable() { "stable" } else { "unstable" },
-                        rep.result.max_abs_multiplier,
-                        rep.result.period
-                    )
-                }
-                "sweep" => {
-                    let kind = stability()?;
-                    let v = a
-                        .vary
-                        .as_deref()
-                        .ok_or_else(|| invalid("`sweep` needs `vary`".into()))?;
-                    let (pname, range) = parse_range("vary", v).map_err(spec_err)?;
-                    let ev = Evaluator::new(&mut session, &x0, kind, &point).map_err(wrap)?;
-                    let cb = progress(&name);
-                    let sw = stability_sweep(&ev, &params, &pname, &range, cb.as_deref())
-                        .map_err(wrap)?;
-                    sw.write(&dir, &name).map_err(wrap)?;
-                    let unstable = sw.metric.iter().filter(|m| **m > 0.0).count();
-                    format!("{} points, {} unstable", sw.values.len(), unstable)
-                }
-                "boundary" => {
-                    let kind = stability()?;
-                    let v = a
-                        .vary
-                        .as_deref()
-                        .ok_or_else(|| invalid("`boundary` needs `vary`".into()))?;
-                    let (pname, lo, hi) = parse_interval("vary", v).map_err(spec_err)?;
-                    let ev = Evaluator::new(&mut session, &x0, kind, &point).map_err(wrap)?;
-                    let opts = BoundaryOptions {
-                        samples: a.samples.unwrap_or(BoundaryOptions::default().samples),
-                        ..BoundaryOptions::default()
-                    };
-                    let rep =
-                        stability_boundaries(&ev, &params, &pname, lo, hi, &opts).map_err(wrap)?;
-                    dir.write_json(&format!("{name}.json"), &rep.json())?;
-                    if rep.crossings.is_empty() {
-                        "no stability change".to_string()
-                    } else {
-                        rep.crossings
-                            .iter()
-                            .map(|c| format!("{} at {pname} = {:.9}", c.kind, c.value))
-                            .collect::<Vec<_>>()
-                            .join("; ")
-                    }
-                }
-                "chart" => {
-                    let kind = stability()?;
-                    let xs =
-                        a.x.as_deref()
-                            .ok_or_else(|| invalid("`chart` needs `x`".into()))?;
-                    let ys =
-                        a.y.as_deref()
-                            .ok_or_else(|| invalid("`chart` needs `y`".into()))?;
-                    let (xn, xr) = parse_range("x", xs).map_err(spec_err)?;
-                    let (yn, yr) = parse_range("y", ys).map_err(spec_err)?;
-                    if xn == yn {
-                        return Err(invalid(format!("`x` and `y` both vary `{xn}`")));
-                    }
-                    let ev = Evaluator::new(&mut session, &x0, kind, &point).map_err(wrap)?;
-                    let cb = progress(&name);
-                    let ch = stability_chart(&ev, &params, (&xn, &xr), (&yn, &yr), cb.as_deref())
-                        .map_err(wrap)?;
-                    let mut traced = String::new();
-                    match &a.trace {
-                        None => ch.write(&dir, &name).map_err(wrap)?,
-                        Some(t) => {
-                            // composed: boundaries in y at each trace value of x, over the map
-                            let (tn, tr) = parse_range("trace", t).map_err(spec_err)?;
-                            if tn != xn {
-                                return Err(invalid(format!(
-                                    "`trace` varies `{tn}`: expected the chart's x parameter `{xn}`"
-                                )));
-                            }
-                            drop(ev);
-                            let spec = BoundaryCurveSpec {
-                                outer: (tn, tr),
-                                inner: (yn.clone(), yr.start, yr.stop),
-                                ties: Vec::new(),
-                                references: Vec::new(),
-                                boundary: BoundaryOptions {
-                                    samples: a
-                                        .samples
-                                        .unwrap_or(BoundaryOptions::default().samples),
-                                    ..BoundaryOptions::default()
-                                },
-                            };
-                            let bc =
-                                boundary_curve(&mut session, &x0, &params, kind, &point, &spec)
-                                    .map_err(wrap)?;
-                            bc.write(&dir, &format!("{name}-traced"), None)
-                                .map_err(wrap)?;
-                            ch.write_with(&dir, &name, &bc.curves_by_order("traced"))
-                                .map_err(wrap)?;
-                            traced = format!(
-                                ", {} boundaries traced at {} values of {xn}",
-                                bc.crossings.iter().map(|c| c.len()).sum::<usize>(),
-                                bc.values.len()
-                            );
-                        }
-                    }
-                    format!(
-                        "{:.2} % of cells stable{traced}",
-                        100.0 * ch.stable_fraction()
-                    )
-                }
-                "boundary_curve" => {
-                    let kind = stability()?;
-                    let o = a
-                        .over
-                        .as_deref()
-                        .ok_or_else(|| invalid("`boundary_curve` needs `over`".into()))?;
-                    let v = a
-                        .vary
-                        .as_deref()
-                        .ok_or_else(|| invalid("`boundary_curve` needs `vary`".into()))?;
-                    let (on, or) = parse_range("over", o).map_err(spec_err)?;
-                    let (vn, lo, hi) = parse_interval("vary", v).map_err(spec_err)?;
-                    let spec = BoundaryCurveSpec {
-                        outer: (on.clone(), or),
-                        inner: (vn.clone(), lo, hi),
-                        ties: a.tie.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
-                        references: a
-                            .reference
-                            .iter()
-                            .map(|(k, v)| (k.clone(), v.clone()))
-                            .collect(),
-                        boundary: BoundaryOptions {
-                            samples: a.samples.unwrap_or(BoundaryOptions::default().samples),
-                            ..BoundaryOptions::default()
-                        },
-                    };
-                    let bc = boundary_curve(&mut session, &x0, &params, kind, &point, &spec)
-                        .map_err(wrap)?;
-                    bc.write(&dir, &name, None).map_err(wrap)?;
-                    let found: Vec<f64> = bc.first_unstable.iter().flatten().copied().collect();
-                    format!(
-                        "{} values of {on}: unstable somewhere in {vn} at {}; smallest unstable {vn} = {:.6}",
-                        bc.values.len(),
-                        found.len(),
-                        found.iter().copied().fold(f64::INFINITY, f64::min)
-                    )
-                }
-                "linear_form" => {
-                    let lf = linear_form(&mut session, a.frequency.as_deref()).map_err(wrap)?;
-                    lf.write(&dir, &name).map_err(wrap)?;
-                    lf.lines
-                        .iter()
-                        .skip(3)
-                        .map(|(n, e)| format!("{n} = {e}"))
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                }
-                "compare" => {
-                    if a.runs.is_empty() {
-                        return Err(invalid("`compare` needs `runs`".into()));
-                    }
-                    let state = a
-                        .state
-                        .as_deref()
-                        .ok_or_else(|| invalid("`compare` needs `state`".into()))?;
-                    let o = a.simulate_options("compare").map_err(invalid)?;
-                    let mut runs = Vec::new();
-                    for r in &a.runs {
-                        let mut su = setup.clone();
-                        if let Some(m) = &r.model {
-                            su.model = Some(self.resolve_model(m));
-                        }
-                        su.set.extend(r.set.clone());
-                        su.prescribe.extend(r.prescribe.clone());
-                        su.initial.extend(r.initial.clone());
-                        let rs = ModelSpec {
-                            model: su.model.clone().expect("model resolved"),
-                            method,
-                            set: su.set.iter().map(|(k, v)| (k.clone(), *v)).collect(),
-                            prescribe: su
-                                .prescribe
-                                .iter()
-                                .map(|(k, v)| (k.clone(), v.clone()))
-                                .collect(),
-                            jacobian: true,
-                        };
-                        let s = Session::load(&rs).map_err(|e| wrap(e.into()))?;
-                        let init: Vec<(String, f64)> =
-                            su.initial.iter().map(|(k, v)| (k.clone(), *v)).collect();
-                        let x = s.initial_state(&init).map_err(|e| wrap(e.into()))?;
-                        let sim = simulate(&s, &x, &s.params, &o).map_err(wrap)?;
-                        runs.push(CompareRun {
-                            label: r.label.clone(),
-                            panel: r.panel.clone(),
-                            simulation: sim,
-                        });
-                    }
-                    let c = compare(state, runs).map_err(wrap)?;
-                    c.write(&dir, &name, a.columns.unwrap_or(0)).map_err(wrap)?;
-                    c.runs
-                        .iter()
-                        .zip(c.envelope_growth())
-                        .map(|(r, g)| {
-                            format!("{} [{}]: envelope growth {g:.4} 1/s", r.label, r.panel)
-                        })
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                }
-                other => unreachable!("kind `{other}` checked when the case was read"),
             };
             rows.push(SummaryRow {
                 name,
-                kind: a.kind.clone(),
-                result,
+                kind: a.spec.kind().to_string(),
+                result: outcome.to_string(),
+                outcome,
                 seconds: start.elapsed().as_secs_f64(),
             });
         }
@@ -813,15 +1032,386 @@ impl Case {
             case: self.case_name(),
             output: out.to_path_buf(),
             rows,
+            derivations: cache.derivations(),
         };
         dir.write_json("summary.json", &summary_pre)?;
-        if let Ok(text) = std::fs::read_to_string(&self.path) {
-            dir.write_text("case.toml", &text)?;
+        dir.write_text("case.toml", &self.text)?;
+        // the model files the case uses, beside it
+        let mut copied = Vec::new();
+        for a in std::iter::once(&self.setup).chain(self.analyses.iter().map(|a| &a.setup)) {
+            if let Some(m) = &a.model {
+                if hamel_mech::builtin::builtin(m).is_none() && !copied.contains(m) {
+                    if let (Ok(text), Some(file)) =
+                        (std::fs::read_to_string(m), Path::new(m).file_name())
+                    {
+                        dir.write_text(&format!("model-{}", file.to_string_lossy()), &text)?;
+                        copied.push(m.clone());
+                    }
+                }
+            }
+        }
+        if !failures.is_empty() {
+            let failed: Vec<String> = summary_pre
+                .rows
+                .iter()
+                .filter(|r| matches!(r.outcome, Outcome::Failed { .. }))
+                .map(|r| format!("{}: {}", r.name, r.result))
+                .collect();
+            dir.write_text("FAILED.txt", &(failed.join("\n") + "\n"))?;
         }
         let output = dir.finish()?;
+        if !failures.is_empty() {
+            return Err(CaseError::Failed {
+                path: self.path.display().to_string(),
+                output,
+                total: self.analyses.len(),
+                failures,
+            });
+        }
         Ok(CaseSummary {
             output,
             ..summary_pre
+        })
+    }
+
+    /// Run analysis `i` (named `name`) into `dir`.
+    fn run_one(
+        &self,
+        i: usize,
+        name: &str,
+        cache: &ModelCache,
+        dir: &OutputDir,
+        progress: crate::analysis::ProgressFactory<'_>,
+    ) -> Result<Outcome, CaseError> {
+        let p = self.path.display().to_string();
+        let a = &self.analyses[i];
+        let wrap = |source: AnalysisError| CaseError::Analysis {
+            path: p.clone(),
+            index: i + 1,
+            name: name.to_string(),
+            source,
+        };
+        let invalid = |message: String| CaseError::Invalid {
+            path: p.clone(),
+            index: i + 1,
+            name: name.to_string(),
+            message,
+        };
+        let spec_err = |e: SpecError| invalid(e.to_string());
+        let setup = self.setup.overridden(&a.setup);
+        let load = |setup: &Setup| -> Result<(Session, Vec<f64>), CaseError> {
+            let spec = model_spec(setup).map_err(invalid)?;
+            let session = cache.session(&spec).map_err(|e| wrap(e.into()))?;
+            let initial: Vec<(String, f64)> =
+                setup.initial.iter().map(|(k, v)| (k.clone(), *v)).collect();
+            let x0 = session
+                .initial_state(&initial)
+                .map_err(|e| wrap(e.into()))?;
+            Ok((session, x0))
+        };
+        let boundary_opts = |samples: Option<usize>| BoundaryOptions {
+            samples: samples.unwrap_or(BoundaryOptions::default().samples),
+            ..BoundaryOptions::default()
+        };
+        let progress_cb = progress(name);
+        Ok(match &a.spec {
+            AnalysisSpec::Simulate(o) => {
+                let (session, x0) = load(&setup)?;
+                let sim = simulate(&session, &x0, &session.params, o).map_err(wrap)?;
+                sim.write(dir, name).map_err(wrap)?;
+                Outcome::Simulated {
+                    t_final: sim.t_final,
+                    final_state: sim
+                        .state_names
+                        .iter()
+                        .cloned()
+                        .zip(sim.x_final.iter().copied())
+                        .collect(),
+                }
+            }
+            AnalysisSpec::Modes(st) => {
+                let (session, x0) = load(&setup)?;
+                let rep = modes(&session, &x0, &session.params, st).map_err(wrap)?;
+                rep.write(dir, name).map_err(wrap)?;
+                Outcome::Modes {
+                    stable: rep.result.stable,
+                    max_growth_rate: rep.result.max_growth_rate,
+                }
+            }
+            AnalysisSpec::Floquet(st) => {
+                let (session, x0) = load(&setup)?;
+                let rep = floquet(&session, &x0, &session.params, st).map_err(wrap)?;
+                rep.write(dir, name).map_err(wrap)?;
+                Outcome::Floquet {
+                    stable: rep.stable(),
+                    max_abs_multiplier: rep.result.max_abs_multiplier,
+                    period: rep.result.period,
+                }
+            }
+            AnalysisSpec::Sweep(s, stability) => {
+                let (pname, range) = parse_range_or_interval("vary", &s.vary, DEFAULT_SWEEP_POINTS)
+                    .map_err(spec_err)?;
+                let (session, x0) = load(&with_seed(&setup, &pname, range.start))?;
+                struct Job<'a> {
+                    session: &'a Session,
+                    x0: &'a [f64],
+                    pname: &'a str,
+                    range: &'a hamel_num::sweep::ParamRange,
+                    dir: &'a OutputDir,
+                    name: &'a str,
+                    cb: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+                }
+                impl WithAnalysis for Job<'_> {
+                    type Output = Result<Outcome, AnalysisError>;
+                    fn run<A: PointAnalysis>(self, a: &A) -> Self::Output {
+                        let sw = sweep(
+                            a,
+                            self.session,
+                            self.x0,
+                            &self.session.params,
+                            self.pname,
+                            self.range,
+                            self.cb,
+                        )?;
+                        sw.write(self.dir, self.name)?;
+                        Ok(Outcome::Swept {
+                            points: sw.values.len(),
+                            unstable: sw.unstable_count(),
+                        })
+                    }
+                }
+                stability
+                    .with(Job {
+                        session: &session,
+                        x0: &x0,
+                        pname: &pname,
+                        range: &range,
+                        dir,
+                        name,
+                        cb: progress_cb.as_deref(),
+                    })
+                    .map_err(wrap)?
+            }
+            AnalysisSpec::Boundary(b, stability) => {
+                let default_samples = b.samples.unwrap_or(BoundaryOptions::default().samples);
+                let (pname, r) =
+                    parse_increasing_range("vary", &b.vary, default_samples).map_err(spec_err)?;
+                let (lo, hi) = (r.start, r.stop);
+                let (session, x0) = load(&with_seed(&setup, &pname, lo))?;
+                let opts = boundary_opts(Some(r.count));
+                let rep = stability
+                    .with(BoundaryJob {
+                        session: &session,
+                        x0: &x0,
+                        param: &pname,
+                        lo,
+                        hi,
+                        opts: &opts,
+                    })
+                    .map_err(wrap)?;
+                dir.write_json(&format!("{name}.json"), &rep.json())?;
+                Outcome::Boundaries {
+                    parameter: pname,
+                    crossings: rep.crossings,
+                }
+            }
+            AnalysisSpec::Chart(c, stability) => {
+                let (xn, xr) = parse_range("x", &c.x).map_err(spec_err)?;
+                let (yn, yr) = parse_range("y", &c.y).map_err(spec_err)?;
+                if xn == yn {
+                    return Err(invalid(format!("`x` and `y` both vary `{xn}`")));
+                }
+                let seeded = with_seed(&with_seed(&setup, &xn, xr.start), &yn, yr.start);
+                let (session, x0) = load(&seeded)?;
+                let trace = match &c.trace {
+                    None => None,
+                    Some(t) => {
+                        let (tn, tr) = parse_range("trace", t).map_err(spec_err)?;
+                        if tn != xn {
+                            return Err(invalid(format!(
+                                "`trace` varies `{tn}`: expected the chart's x parameter `{xn}`"
+                            )));
+                        }
+                        Some(BoundaryCurveSpec {
+                            outer: (tn, tr),
+                            inner: (yn.clone(), yr.start, yr.stop),
+                            ties: Vec::new(),
+                            references: Vec::new(),
+                            boundary: boundary_opts(c.samples),
+                        })
+                    }
+                };
+                stability
+                    .with(ChartJob {
+                        session: &session,
+                        x0: &x0,
+                        x: (&xn, &xr),
+                        y: (&yn, &yr),
+                        trace: trace.as_ref(),
+                        dir,
+                        name,
+                        cb: progress_cb.as_deref(),
+                    })
+                    .map_err(wrap)?
+            }
+            AnalysisSpec::BoundaryCurve(b, stability) => {
+                let (on, or) = parse_range("over", &b.over).map_err(spec_err)?;
+                let (vn, lo, hi) = parse_interval("vary", &b.vary).map_err(spec_err)?;
+                let seeded = with_seed(&with_seed(&setup, &on, or.start), &vn, lo);
+                let (session, x0) = load(&seeded)?;
+                let spec = BoundaryCurveSpec {
+                    outer: (on.clone(), or),
+                    inner: (vn.clone(), lo, hi),
+                    ties: b.tie.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
+                    references: b
+                        .reference
+                        .iter()
+                        .map(|(k, v)| (k.clone(), v.clone()))
+                        .collect(),
+                    boundary: boundary_opts(b.samples),
+                };
+                struct Job<'a> {
+                    session: &'a Session,
+                    x0: &'a [f64],
+                    spec: &'a BoundaryCurveSpec,
+                }
+                impl WithAnalysis for Job<'_> {
+                    type Output = Result<crate::analysis::compose::BoundaryCurve, AnalysisError>;
+                    fn run<A: PointAnalysis>(self, a: &A) -> Self::Output {
+                        boundary_curve(a, self.session, self.x0, &self.session.params, self.spec)
+                    }
+                }
+                let bc = stability
+                    .with(Job {
+                        session: &session,
+                        x0: &x0,
+                        spec: &spec,
+                    })
+                    .map_err(wrap)?;
+                bc.write(dir, name, None).map_err(wrap)?;
+                let found: Vec<f64> = bc.first_unstable.iter().flatten().copied().collect();
+                Outcome::BoundaryCurve {
+                    outer: on,
+                    inner: vn,
+                    values: bc.values.len(),
+                    unstable_at: found.len(),
+                    smallest_unstable: found.iter().copied().fold(f64::INFINITY, f64::min),
+                }
+            }
+            AnalysisSpec::LinearForm(l) => {
+                let (session, _) = load(&setup)?;
+                let lf = linear_form(&session, l.frequency.as_deref()).map_err(wrap)?;
+                lf.write(dir, name).map_err(wrap)?;
+                Outcome::LinearForm {
+                    lines: lf.lines.clone(),
+                }
+            }
+            AnalysisSpec::Compare(c, o) => {
+                if c.runs.is_empty() {
+                    return Err(invalid(
+                        "`compare` needs at least one entry in `runs`".into(),
+                    ));
+                }
+                let mut runs = Vec::new();
+                for r in &c.runs {
+                    let over = Setup {
+                        model: r.model.as_deref().map(|m| self.resolve_model(m)),
+                        method: None,
+                        set: r.set.clone(),
+                        prescribe: r.prescribe.clone(),
+                        initial: r.initial.clone(),
+                    };
+                    let (s, x) = load(&setup.overridden(&over))?;
+                    let sim = simulate(&s, &x, &s.params, o).map_err(wrap)?;
+                    runs.push(CompareRun {
+                        label: r.label.clone(),
+                        panel: r.panel.clone(),
+                        simulation: sim,
+                    });
+                }
+                let cmp = compare(&c.state, runs).map_err(wrap)?;
+                cmp.write(dir, name, c.columns.unwrap_or(0)).map_err(wrap)?;
+                Outcome::Compared {
+                    runs: cmp
+                        .runs
+                        .iter()
+                        .zip(cmp.envelope_growth())
+                        .map(|(r, g)| (r.label.clone(), r.panel.clone(), g))
+                        .collect(),
+                }
+            }
+        })
+    }
+}
+
+/// `setup` with `name` set to `value` unless it is set already (an analysis that varies a
+/// parameter seeds it, so a parameter introduced by a prescription need not be set).
+fn with_seed(setup: &Setup, name: &str, value: f64) -> Setup {
+    let mut s = setup.clone();
+    s.set.entry(name.to_string()).or_insert(value);
+    s
+}
+
+/// A boundary search with whichever point analysis is named.
+pub struct BoundaryJob<'a> {
+    pub session: &'a Session,
+    pub x0: &'a [f64],
+    pub param: &'a str,
+    pub lo: f64,
+    pub hi: f64,
+    pub opts: &'a BoundaryOptions,
+}
+
+impl WithAnalysis for BoundaryJob<'_> {
+    type Output = Result<crate::analysis::boundary::BoundaryReport, AnalysisError>;
+    fn run<A: PointAnalysis>(self, a: &A) -> Self::Output {
+        boundaries(
+            a,
+            self.session,
+            self.x0,
+            &self.session.params,
+            self.param,
+            self.lo,
+            self.hi,
+            self.opts,
+        )
+    }
+}
+
+/// A chart (and its traced boundaries) with whichever point analysis is named.
+struct ChartJob<'a> {
+    session: &'a Session,
+    x0: &'a [f64],
+    x: (&'a str, &'a hamel_num::sweep::ParamRange),
+    y: (&'a str, &'a hamel_num::sweep::ParamRange),
+    trace: Option<&'a BoundaryCurveSpec>,
+    dir: &'a OutputDir,
+    name: &'a str,
+    cb: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+}
+
+impl WithAnalysis for ChartJob<'_> {
+    type Output = Result<Outcome, AnalysisError>;
+    fn run<A: PointAnalysis>(self, a: &A) -> Self::Output {
+        let p = &self.session.params;
+        let ch = chart(a, self.session, self.x0, p, self.x, self.y, self.cb)?;
+        let mut traced = None;
+        match self.trace {
+            None => ch.write(self.dir, self.name)?,
+            Some(spec) => {
+                let bc = boundary_curve(a, self.session, self.x0, p, spec)?;
+                bc.write(self.dir, &format!("{}-traced", self.name), None)?;
+                ch.write_with(self.dir, self.name, &bc.curves_by_order("traced"))?;
+                traced = Some((
+                    bc.crossings.iter().map(|c| c.len()).sum::<usize>(),
+                    bc.values.len(),
+                ));
+            }
+        }
+        Ok(Outcome::Chart {
+            stable_fraction: ch.stable_fraction(),
+            traced,
+            x_parameter: self.x.0.to_string(),
         })
     }
 }
@@ -904,17 +1494,83 @@ set = { g = 9.81, Omega = 2.0 }
         case.run(&out, true, &|_| None).unwrap();
     }
 
+    /// One failing analysis keeps the results of the others: the folder appears with them, the
+    /// summary marks the failed one, FAILED.txt names it, and the run is an error.
     #[test]
-    fn a_failing_analysis_leaves_no_folder() {
+    fn a_failing_analysis_keeps_the_others() {
         let d = tmp("fail");
         let text = SPUN.replace("t_end = 1.0", "t_end = 1.0\nrtol = -1.0");
         let case = Case::from_path(&write(&d, &text)).unwrap();
         let out = d.join("out");
         let e = case.run(&out, false, &|_| None).unwrap_err();
         assert!(e.to_string().contains("rtol"), "{e}");
-        assert!(!out.exists());
-        let leftovers: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
-        assert_eq!(leftovers.len(), 1, "only the case file remains");
+        assert!(e.to_string().contains("1 of 3 analyses failed"), "{e}");
+        assert!(matches!(e, CaseError::Failed { .. }));
+        assert!(out.join("divergence.json").exists());
+        assert!(out.join("floquet-3.json").exists());
+        assert!(!out.join("simulate-2.csv").exists());
+        let failed = std::fs::read_to_string(out.join("FAILED.txt")).unwrap();
+        assert!(failed.contains("simulate-2"), "{failed}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["rows"][1]["outcome"]["type"], "failed");
+        assert_eq!(summary["rows"][0]["outcome"]["type"], "boundaries");
+    }
+
+    /// Analyses that change only parameter values share one derivation of their model.
+    #[test]
+    fn a_case_derives_its_model_once() {
+        let d = tmp("once");
+        let case = Case::from_path(&write(&d, SPUN)).unwrap();
+        let s = case.run(&d.join("out"), false, &|_| None).unwrap();
+        assert_eq!(s.derivations, 1, "three analyses, one model");
+    }
+
+    /// Every problem of a case file is reported at once, each with its line.
+    #[test]
+    fn all_problems_at_once_with_lines() {
+        let d = tmp("many");
+        let text = "model = \"sprung-pendulum\"\nbogus = 1\n\n[[analysis]]\nkind = \"modes\"\nvary = \"k=1:2\"\n\n[[analysis]]\nkind = \"simulate\"\nt_end = \"long\"\n\n[[analysis]]\nkind = \"sweep\"\nstability = \"modez\"\nvary = \"k=1:2:3\"\n";
+        let e = Case::from_path(&write(&d, text)).unwrap_err();
+        let CaseError::Problems { problems, .. } = &e else {
+            panic!("{e}")
+        };
+        assert_eq!(problems.len(), 4, "{e}");
+        let m = e.to_string();
+        assert!(m.contains("unknown key `bogus`"), "{m}");
+        assert!(m.contains("line 4: analysis 1"), "{m}");
+        assert!(m.contains("key `vary` does not apply to `modes`"), "{m}");
+        assert!(m.contains("line 8: analysis 2"), "{m}");
+        assert!(m.contains("t_end"), "{m}");
+        assert!(m.contains("line 12: analysis 3"), "{m}");
+        assert!(
+            m.contains("stability `modez`: expected one of modes, floquet"),
+            "{m}"
+        );
+    }
+
+    /// The keys a kind accepts come from its settings struct, so the message lists exactly
+    /// those (here the modes settings inside a sweep).
+    #[test]
+    fn accepted_keys_come_from_the_settings_structs() {
+        assert_eq!(
+            fields_of::<ModesSettings>(),
+            &["equilibrium", "stability_tolerance"]
+        );
+        assert!(fields_of::<SimulateOptions>().contains(&"integrator"));
+        let d = tmp("keys");
+        let text = "model = \"sprung-pendulum\"\n[[analysis]]\nkind = \"sweep\"\nstability = \"modes\"\nvary = \"k=1:2:3\"\nrtol = 1e-9\n";
+        let e = Case::from_path(&write(&d, text)).unwrap_err().to_string();
+        assert!(e.contains("key `rtol` does not apply to `sweep`"), "{e}");
+        assert!(e.contains("stability_tolerance"), "{e}");
+        // the floquet settings are accepted in a floquet sweep
+        let ok = text.replace("\"modes\"", "\"floquet\"");
+        let case = Case::from_path(&write(&d, &ok)).unwrap();
+        let AnalysisSpec::Sweep(_, StabilityAnalysis::Floquet(f)) = &case.analyses[0].spec else {
+            panic!()
+        };
+        assert_eq!(f.rtol, 1e-9);
     }
 
     #[test]
@@ -942,7 +1598,7 @@ set = { g = 9.81, Omega = 2.0 }
             .unwrap_err()
             .to_string();
         assert!(e.contains("vary"), "{e}");
-        assert!(!d.join("o").exists());
+        assert!(d.join("o").join("FAILED.txt").exists());
     }
 
     /// The composed kinds (compose.rs): a traced chart, a boundary curve with a tie and a
@@ -1027,11 +1683,7 @@ samples = 41
         let e = Case::from_path(&write(&d, bad)).unwrap_err().to_string();
         assert!(e.contains("key `tie` does not apply to `boundary`"), "{e}");
         let bad = "model = \"sprung-pendulum\"\n[[analysis]]\nkind = \"compare\"\nstate = \"r\"\nt_end = 1.0\n";
-        let case = Case::from_path(&write(&d, bad)).unwrap();
-        let e = case
-            .run(&d.join("o2"), false, &|_| None)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("needs `runs`"), "{e}");
+        let e = Case::from_path(&write(&d, bad)).unwrap_err().to_string();
+        assert!(e.contains("missing field `runs`"), "{e}");
     }
 }

@@ -1,16 +1,23 @@
-//! A model made ready for numeric work: loaded (built-in name or TOML path), built with the
-//! user's parameter values and prescribed motions, derived by one method, compiled, and its
-//! parameters bound strictly by name.
+//! A model made ready for numeric work, in two layers:
+//!
+//! * [`DerivedModel`]: everything that does not depend on parameter values — the model read,
+//!   built, derived by one method with its prescribed motions, compiled, its periodic terms read
+//!   off. It is made once per (model, method, prescriptions) and shared ([`ModelCache`]): a case
+//!   file whose analyses only change `set` values derives its model once.
+//! * [`Session`]: a derived model with parameter values bound strictly by name (the file's
+//!   values, overridden by `--set`), checked by building the model with those values.
 //!
 //! ```text
-//! ModelSpec --load/build--> hamel_mech::System --derive--> EquationsOfMotion --compile--> CompiledSystem
+//! ModelSpec --read/build--> hamel_mech::System --derive--> EquationsOfMotion --compile--> CompiledSystem
+//!           (cached per model text, method, prescriptions)                                 + values = Session
 //! ```
 
 use crate::period::{depends_on_time, PeriodError, PeriodicTerms};
 use crate::system::{bind_parameters, BindError, CompiledSystem, SystemError};
-use hamel_mech::{BuildOptions, EquationsOfMotion, MechError, Method, System};
+use hamel_mech::{BuildOptions, EquationsOfMotion, MechError, Method, Model, System};
 use hamel_num::Dynamics;
 use hamel_sym::{Context, ExprId, SymbolId};
+use std::sync::{Arc, Mutex};
 
 /// What to load and how: the model, the derivation method, parameter values and prescribed
 /// motions (as on the command line: `--set name=value`, `--prescribe 'theta=Omega*t'`).
@@ -39,6 +46,34 @@ impl ModelSpec {
             jacobian: true,
         }
     }
+
+    /// What the derivation depends on: the model's text, the method and the prescriptions —
+    /// never the parameter values.
+    fn derivation_key(&self) -> DerivationKey {
+        let source = if hamel_mech::builtin::builtin(&self.model).is_some() {
+            format!("builtin:{}", self.model)
+        } else {
+            // the file's text, so an edited file is derived again
+            match std::fs::read_to_string(&self.model) {
+                Ok(text) => format!("file:{}\n{text}", self.model),
+                Err(_) => format!("missing:{}", self.model),
+            }
+        };
+        DerivationKey {
+            source,
+            method: self.method,
+            prescribe: self.prescribe.clone(),
+            jacobian: self.jacobian,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct DerivationKey {
+    source: String,
+    method: Method,
+    prescribe: Vec<(String, String)>,
+    jacobian: bool,
 }
 
 /// Anything that can go wrong between a model name and a runnable system.
@@ -67,34 +102,131 @@ pub enum SessionError {
     Period(#[from] PeriodError),
 }
 
-/// A loaded, derived and compiled model with its parameters bound.
-pub struct Session {
+/// A model read, built, derived and compiled: everything that does not depend on parameter
+/// values. Shared between sessions through an [`Arc`] (a session that changes it, e.g. adds
+/// symbols to its arena, gets its own copy).
+#[derive(Clone)]
+pub struct DerivedModel {
+    /// The model as read from its file (text expressions, the file's parameter values).
+    pub model: Model,
     /// The expression arena of this model.
     pub ctx: Context,
-    /// The checked symbolic model.
+    /// The checked symbolic model (its parameter values are those of the first build; a
+    /// [`Session`] binds its own).
     pub system: System,
     /// The equations of motion.
     pub eom: EquationsOfMotion,
     /// The compiled numeric system.
     pub compiled: CompiledSystem,
-    /// Parameter values in the order of `compiled.param_names()` (SI units).
-    pub params: Vec<f64>,
+    /// The periodic functions of time in the equations, read off once.
+    periodic: Result<PeriodicTerms, PeriodError>,
+    /// Whether `t` appears in the equations.
+    time_dependent: bool,
 }
 
-impl Session {
-    /// Load, build, derive and compile `spec`.
-    pub fn load(spec: &ModelSpec) -> Result<Session, SessionError> {
-        let model = hamel_mech::builtin::load(&spec.model)?;
-        let mut ctx = Context::new();
-        let opts = BuildOptions {
-            set: spec.set.clone(),
-            prescribe: spec.prescribe.clone(),
-        };
-        let system = model.build(&mut ctx, &opts)?;
-        let eom = hamel_mech::derive(&mut ctx, &system, spec.method)?;
+impl DerivedModel {
+    /// Read, build (with `spec.set`, for its checks only), derive and compile `spec`.
+    fn derive(spec: &ModelSpec) -> Result<DerivedModel, SessionError> {
+        let (model, mut ctx, system, eom) = derive_symbolic(spec)?;
         let compiled = CompiledSystem::new(&mut ctx, &eom, spec.jacobian)?;
-        let names = compiled.param_names();
-        let defaults = |n: &str| system.parameter(n).and_then(|p| p.value);
+        let roots = rhs_expressions(&eom);
+        let time_dependent = depends_on_time(&ctx, &roots);
+        let periodic = PeriodicTerms::of(&mut ctx, &roots);
+        Ok(DerivedModel {
+            model,
+            ctx,
+            system,
+            eom,
+            compiled,
+            periodic,
+            time_dependent,
+        })
+    }
+
+    /// The model's display name.
+    pub fn name(&self) -> &str {
+        &self.eom.name
+    }
+}
+
+/// All expressions the compiled right-hand side reads.
+fn rhs_expressions(eom: &EquationsOfMotion) -> Vec<ExprId> {
+    let mut v: Vec<ExprId> = eom.mass_matrix.iter().flatten().copied().collect();
+    v.extend_from_slice(&eom.forcing);
+    v.extend_from_slice(&eom.kinematics);
+    v
+}
+
+/// The symbolic half of every command (`hamel derive` stops here): read the model, build it
+/// with the spec's values and prescriptions, derive it by the spec's method.
+pub fn derive_symbolic(
+    spec: &ModelSpec,
+) -> Result<(Model, Context, System, EquationsOfMotion), SessionError> {
+    let model = hamel_mech::builtin::load(&spec.model)?;
+    let mut ctx = Context::new();
+    let system = model.build(&mut ctx, &build_options(spec))?;
+    let eom = hamel_mech::derive(&mut ctx, &system, spec.method)?;
+    Ok((model, ctx, system, eom))
+}
+
+fn build_options(spec: &ModelSpec) -> BuildOptions {
+    BuildOptions {
+        set: spec.set.clone(),
+        prescribe: spec.prescribe.clone(),
+    }
+}
+
+/// Derived models shared by the sessions made through it: one derivation per (model text,
+/// method, prescriptions). Thread-safe.
+#[derive(Default)]
+pub struct ModelCache {
+    entries: Mutex<Vec<(DerivationKey, Arc<DerivedModel>)>>,
+    derivations: std::sync::atomic::AtomicUsize,
+}
+
+impl ModelCache {
+    /// An empty cache.
+    pub fn new() -> ModelCache {
+        ModelCache::default()
+    }
+
+    /// How many models this cache has derived.
+    pub fn derivations(&self) -> usize {
+        self.derivations.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// The derived model of `spec`, derived now or taken from the cache.
+    pub fn derived(&self, spec: &ModelSpec) -> Result<Arc<DerivedModel>, SessionError> {
+        let key = spec.derivation_key();
+        if let Some((_, d)) = self
+            .entries
+            .lock()
+            .expect("cache lock")
+            .iter()
+            .find(|(k, _)| *k == key)
+        {
+            return Ok(d.clone());
+        }
+        let d = Arc::new(DerivedModel::derive(spec)?);
+        self.derivations
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.entries
+            .lock()
+            .expect("cache lock")
+            .push((key, d.clone()));
+        Ok(d)
+    }
+
+    /// A session for `spec`: the derived model (cached) with the spec's parameter values bound.
+    /// The values are checked by building the model with them (unknown names, missing values,
+    /// units), which is cheap next to deriving and compiling.
+    pub fn session(&self, spec: &ModelSpec) -> Result<Session, SessionError> {
+        let derived = self.derived(spec)?;
+        // values as the build step sees them (file values, `--set`, checks and conversions)
+        let mut scratch = Context::new();
+        let built = derived.model.build(&mut scratch, &build_options(spec))?;
+        let names = derived.compiled.param_names();
+        let defaults = |n: &str| built.parameter(n).and_then(|p| p.value);
         // the build step has already applied and checked `--set`; bind what it produced, and
         // report parameters still without a value (introduced by a prescription, say)
         let overrides: Vec<(String, f64)> = spec
@@ -105,22 +237,58 @@ impl Session {
             .collect();
         let params = bind_parameters(&names, &defaults, &overrides).map_err(|source| {
             SessionError::Bind {
-                model: eom.name.clone(),
+                model: derived.eom.name.clone(),
                 source,
             }
         })?;
         Ok(Session {
-            ctx,
-            system,
-            eom,
-            compiled,
+            derived,
+            spec: spec.clone(),
             params,
         })
+    }
+}
+
+/// A derived model with its parameter values bound. Dereferences to the [`DerivedModel`]
+/// (`session.compiled`, `session.eom`, `session.ctx`, `session.system`).
+#[derive(Clone)]
+pub struct Session {
+    derived: Arc<DerivedModel>,
+    /// What this session was made from.
+    pub spec: ModelSpec,
+    /// Parameter values in the order of `compiled.param_names()` (SI units).
+    pub params: Vec<f64>,
+}
+
+impl std::ops::Deref for Session {
+    type Target = DerivedModel;
+    fn deref(&self) -> &DerivedModel {
+        &self.derived
+    }
+}
+
+impl std::ops::DerefMut for Session {
+    /// Copy-on-write: the derived model is copied first when other sessions share it.
+    fn deref_mut(&mut self) -> &mut DerivedModel {
+        Arc::make_mut(&mut self.derived)
+    }
+}
+
+impl Session {
+    /// Load, build, derive and compile `spec` (a cache of its own: see [`ModelCache`] to share
+    /// derivations between sessions).
+    pub fn load(spec: &ModelSpec) -> Result<Session, SessionError> {
+        ModelCache::new().session(spec)
+    }
+
+    /// The shared derived model.
+    pub fn derived(&self) -> &Arc<DerivedModel> {
+        &self.derived
     }
 
     /// The model's display name.
     pub fn name(&self) -> &str {
-        &self.eom.name
+        &self.derived.eom.name
     }
 
     /// State names `[q..., u...]`.
@@ -138,6 +306,16 @@ impl Session {
                 name: name.to_string(),
                 known: names.clone(),
             })
+    }
+
+    /// The unit of a parameter as the model gives it (`""` when it gives none, or for a
+    /// dimensionless one).
+    pub fn parameter_unit(&self, name: &str) -> String {
+        self.system
+            .parameter(name)
+            .and_then(|p| p.unit.clone())
+            .filter(|u| u != "1")
+            .unwrap_or_default()
     }
 
     /// The initial state from `name=value` pairs (coordinates and speeds by name, `r'` for a
@@ -170,18 +348,10 @@ impl Session {
         }
     }
 
-    /// All expressions the compiled right-hand side reads.
-    fn rhs_expressions(&self) -> Vec<ExprId> {
-        let mut v: Vec<ExprId> = self.eom.mass_matrix.iter().flatten().copied().collect();
-        v.extend_from_slice(&self.eom.forcing);
-        v.extend_from_slice(&self.eom.kinematics);
-        v
-    }
-
     /// Whether the equations depend explicitly on time (rheonomic: prescribed motion, or `t` in
     /// the model), i.e. have no equilibrium in general.
     pub fn is_time_dependent(&self) -> bool {
-        depends_on_time(&self.ctx, &self.rhs_expressions())
+        self.derived.time_dependent
     }
 
     /// Whether the equations, with parameter values `params`, change with time: structurally
@@ -192,21 +362,15 @@ impl Session {
             return false;
         }
         let n = self.compiled.nstates();
-        let mut seed = 0x9e3779b97f4a7c15u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = hamel_num::random::SplitMix64::new(0x9e37_79b9_7f4a_7c15);
         for _ in 0..3 {
             let x: Vec<f64> = x0
                 .iter()
-                .map(|v| v + 0.5 * (rnd() - 0.5) * (1.0 + v.abs()))
+                .map(|v| v + 0.5 * (rng.next_f64() - 0.5) * (1.0 + v.abs()))
                 .collect();
             let f0 = self.compiled.rhs(0.0, &x, params);
             for _ in 0..3 {
-                let t = 10.0 * rnd() + 0.1;
+                let t = 10.0 * rng.next_f64() + 0.1;
                 let f1 = self.compiled.rhs(t, &x, params);
                 let scale = f0.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
                 // a NaN difference counts as a change (`> ` would miss it)
@@ -223,9 +387,11 @@ impl Session {
     }
 
     /// The periodic functions of time in the equations (see [`crate::period`]).
-    pub fn periodic_terms(&mut self) -> Result<PeriodicTerms, SessionError> {
-        let roots = self.rhs_expressions();
-        Ok(PeriodicTerms::of(&mut self.ctx, &roots)?)
+    pub fn periodic_terms(&self) -> Result<&PeriodicTerms, SessionError> {
+        self.derived
+            .periodic
+            .as_ref()
+            .map_err(|e| SessionError::Period(e.clone()))
     }
 
     /// The period (s) of the equations with `params` bound, from [`Session::periodic_terms`].
@@ -246,9 +412,9 @@ impl Session {
     }
 
     /// The period of the equations read off the expressions, with `params` bound.
-    pub fn infer_period(&mut self, params: &[f64]) -> Result<f64, SessionError> {
+    pub fn infer_period(&self, params: &[f64]) -> Result<f64, SessionError> {
         let terms = self.periodic_terms()?;
-        self.period_of(&terms, params)
+        self.period_of(terms, params)
     }
 }
 
@@ -256,22 +422,23 @@ impl Session {
 mod tests {
     use super::*;
 
+    /// The spun pendulum's period is 2π/Ω, read off the prescription with Ω bound.
     #[test]
-    fn sprung_pendulum_loads_and_runs() {
+    fn the_period_of_a_prescribed_rotation_is_read_off() {
         let mut spec = ModelSpec::new("sprung-pendulum");
         spec.prescribe = vec![("theta".into(), "Omega*t".into())];
         spec.set = vec![("Omega".into(), 0.5)];
-        let mut s = Session::load(&spec).unwrap();
+        let s = Session::load(&spec).unwrap();
         assert_eq!(s.compiled.ndof(), 1);
-        assert!(s.is_time_dependent() || s.params.iter().all(|v| v.is_finite()));
+        assert!(s.is_time_dependent());
+        let t = s.infer_period(&s.params).unwrap();
+        assert!((t - 2.0 * std::f64::consts::PI / 0.5).abs() < 1e-12, "{t}");
+        // with g = 0 the spun equations are time-invariant although t appears
+        let mut p = s.params.clone();
+        p[s.param_index("g").unwrap()] = 0.0;
         let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
-        let dx = s.compiled.rhs(0.0, &x0, &s.params);
-        assert!(dx.iter().all(|v| v.is_finite()));
-        let p = s.params.clone();
-        if s.is_time_dependent() {
-            let t = s.infer_period(&p).unwrap();
-            assert!((t - 2.0 * std::f64::consts::PI / 0.5).abs() < 1e-9, "{t}");
-        }
+        assert!(!s.varies_in_time(&x0, &p));
+        assert!(s.varies_in_time(&x0, &s.params));
     }
 
     #[test]
@@ -294,5 +461,33 @@ mod tests {
             .unwrap_err();
         let m = e.to_string();
         assert!(m.contains("`rr`") && m.contains("`zz`"), "{m}");
+    }
+
+    /// Sessions that differ only in values share one derivation; their values are their own,
+    /// and a bad `--set` name is still reported for the session that gives it.
+    #[test]
+    fn values_do_not_derive_again() {
+        let cache = ModelCache::new();
+        let mut a = ModelSpec::new("sprung-pendulum");
+        a.set = vec![("k".into(), 50.0)];
+        let mut b = a.clone();
+        b.set = vec![("k".into(), 200.0), ("m".into(), 2.0)];
+        let sa = cache.session(&a).unwrap();
+        let sb = cache.session(&b).unwrap();
+        assert_eq!(cache.derivations(), 1);
+        assert!(Arc::ptr_eq(sa.derived(), sb.derived()));
+        assert_eq!(sa.params[sa.param_index("k").unwrap()], 50.0);
+        assert_eq!(sb.params[sb.param_index("k").unwrap()], 200.0);
+        assert_eq!(sb.params[sb.param_index("m").unwrap()], 2.0);
+        assert_eq!(sa.params[sa.param_index("m").unwrap()], 1.0);
+        let mut c = a.clone();
+        c.set = vec![("kk".into(), 1.0)];
+        let e = cache.session(&c).err().expect("kk is not a parameter");
+        assert!(e.to_string().contains("kk"), "{e}");
+        // another method or prescription is another derivation
+        let mut d = a.clone();
+        d.method = Method::Whittaker;
+        cache.session(&d).unwrap();
+        assert_eq!(cache.derivations(), 2);
     }
 }

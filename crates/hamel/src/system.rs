@@ -32,6 +32,13 @@ pub enum SystemError {
         coordinate: String,
         pivot: f64,
     },
+    #[error("the mass matrix of `{model}` is not positive definite at the initial state: the kinetic energy of a motion in `{coordinate}` is {kinetic} (pivot {pivot:e}); a mass or inertia parameter is zero or negative (check the values given with --set)")]
+    IndefiniteMass {
+        model: String,
+        coordinate: String,
+        pivot: f64,
+        kinetic: &'static str,
+    },
 }
 
 /// Equations of motion compiled for numeric work.
@@ -390,6 +397,60 @@ impl CompiledSystem {
                 pivot: f64::NAN,
             }),
         }
+    }
+
+    /// The mass matrix `M(q, t)` at a state (`n × n`, row-major).
+    pub fn mass_matrix(&self, t: f64, x: &[f64], p: &[f64]) -> Vec<f64> {
+        let n = self.n;
+        let mut inputs = Vec::new();
+        self.fill_inputs(&mut inputs, t, x, p);
+        inputs.extend(self.hoisted.eval_to_vec(p));
+        let mut work = self.rhs.work_buffer();
+        let mut out = vec![0.0; self.rhs.num_outputs()];
+        self.rhs.eval(&inputs, &mut work, &mut out);
+        out.truncate(n * n);
+        out
+    }
+
+    /// Check that the mass matrix is positive definite at a state (a kinetic energy is
+    /// positive for every motion): a Cholesky factorisation of its symmetric part. Physically
+    /// impossible inertia (a negative or zero mass) is named by the coordinate where the
+    /// factorisation fails.
+    pub fn check_mass_positive_definite(
+        &self,
+        t: f64,
+        x: &[f64],
+        p: &[f64],
+    ) -> Result<(), SystemError> {
+        self.check_mass_matrix(t, x, p)?;
+        let n = self.n;
+        let m = self.mass_matrix(t, x, p);
+        let scale = (0..n).fold(0.0f64, |s, i| s.max(m[i * n + i].abs()));
+        let mut l = vec![0.0; n * n];
+        for j in 0..n {
+            let mut d = 0.5 * (m[j * n + j] + m[j * n + j]);
+            for k in 0..j {
+                d -= l[j * n + k] * l[j * n + k];
+            }
+            if d.is_nan() || d <= 1e-13 * scale {
+                return Err(SystemError::IndefiniteMass {
+                    model: self.name.clone(),
+                    coordinate: self.coordinate_names[j].clone(),
+                    pivot: d,
+                    kinetic: if d < 0.0 { "negative" } else { "zero" },
+                });
+            }
+            let dj = d.sqrt();
+            l[j * n + j] = dj;
+            for i in j + 1..n {
+                let mut v = 0.5 * (m[i * n + j] + m[j * n + i]);
+                for k in 0..j {
+                    v -= l[i * n + k] * l[j * n + k];
+                }
+                l[i * n + j] = v / dj;
+            }
+        }
+        Ok(())
     }
 
     /// The generalised forces the prescribed coordinates need at a state (order of

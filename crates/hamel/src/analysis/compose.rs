@@ -11,10 +11,9 @@
 //! parameter values by name (`pi` and the usual functions are available); a reference that is
 //! not real at a point (e.g. `sqrt` of a negative number) is left out there.
 
+use super::boundary::{boundaries, BoundaryCrossing, CrossingDirection};
+use super::point::{PointAnalysis, StabilityPoint};
 use super::simulate::Simulation;
-use super::stability::{
-    stability_boundaries, BoundaryCrossing, Evaluator, PointSettings, StabilityKind,
-};
 use super::AnalysisError;
 use crate::plot::{plot_lines, plot_time_history, Axis, Curve, LineKind, LinePanel, PlotStyle};
 use crate::plot::{Signal, TimePanel};
@@ -122,12 +121,11 @@ pub struct BoundaryCurve {
 
 /// For each outer value: set it and the tied parameters, then find every boundary of the
 /// inner parameter in `[lo, hi]` (parallel over the outer values).
-pub fn boundary_curve(
-    session: &mut Session,
+pub fn boundary_curve<A: PointAnalysis>(
+    analysis: &A,
+    session: &Session,
     x0: &[f64],
     params: &[f64],
-    kind: StabilityKind,
-    settings: &PointSettings,
     spec: &BoundaryCurveSpec,
 ) -> Result<BoundaryCurve, AnalysisError> {
     let (outer, range) = (&spec.outer.0, &spec.outer.1);
@@ -197,21 +195,22 @@ pub fn boundary_curve(
             .collect::<Result<Vec<_>, _>>()?;
         references.push((n.clone(), e.text.clone(), ys));
     }
-    let ev = Evaluator::new(session, x0, kind, settings)?;
+    analysis.check(session, x0, params)?;
     let ki = names.iter().position(|n| n == inner).expect("checked");
     let per: Vec<(Vec<BoundaryCrossing>, bool)> = points
         .par_iter()
         .zip(values.par_iter())
         .map(|(p, &v)| {
             let at = |e: AnalysisError| AnalysisError::AtPoint {
-                model: ev.model().to_string(),
+                model: session.name().to_string(),
                 at: format!("{outer} = {v}"),
                 source: Box::new(e),
             };
-            let rep = stability_boundaries(&ev, p, inner, lo, hi, &spec.boundary).map_err(at)?;
+            let rep =
+                boundaries(analysis, session, x0, p, inner, lo, hi, &spec.boundary).map_err(at)?;
             let mut pl = p.clone();
             pl[ki] = lo;
-            let unstable = ev.metric(&ev.at(&pl).map_err(at)?) > 0.0;
+            let unstable = analysis.evaluate(session, x0, &pl).map_err(at)?.metric() > 0.0;
             Ok((rep.crossings, unstable))
         })
         .collect::<Result<_, AnalysisError>>()?;
@@ -222,7 +221,7 @@ pub fn boundary_curve(
                 Some(lo)
             } else {
                 c.iter()
-                    .find(|c| c.direction == "destabilising")
+                    .find(|c| c.direction == CrossingDirection::Destabilising)
                     .map(|c| c.value)
             }
         })
@@ -232,7 +231,7 @@ pub fn boundary_curve(
         .map(|(k, _, _)| (names[*k].clone(), points.iter().map(|p| p[*k]).collect()))
         .collect();
     Ok(BoundaryCurve {
-        model: ev.model().to_string(),
+        model: session.name().to_string(),
         outer: outer.clone(),
         inner: inner.clone(),
         lo,
@@ -340,7 +339,7 @@ impl BoundaryCurve {
             for c in cs {
                 o.push(*v);
                 i.push(c.value);
-                d.push(if c.direction == "destabilising" {
+                d.push(if c.direction == CrossingDirection::Destabilising {
                     1.0
                 } else {
                     -1.0
@@ -696,7 +695,7 @@ pub struct LinearForm {
 /// not depend on it) and print them; `frequency` (an expression of the parameters) asks for
 /// the Mathieu form.
 pub fn linear_form(
-    session: &mut Session,
+    session: &Session,
     frequency: Option<&str>,
 ) -> Result<LinearForm, AnalysisError> {
     let model = session.name().to_string();
@@ -705,7 +704,9 @@ pub fn linear_form(
         value: model.clone(),
         expected: what,
     };
-    let ctx = &mut session.ctx;
+    // symbolic work on a copy of the shared arena
+    let mut ctx_copy = session.ctx.clone();
+    let ctx = &mut ctx_copy;
     let lin = hamel_mech::linearize::linearize(ctx, &session.eom, &[])
         .map_err(|e| bad(format!("equations that linearise ({e})")))?;
     let mut lines = Vec::new();
@@ -777,6 +778,7 @@ impl LinearForm {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::modes::ModesSettings;
     use crate::analysis::simulate::{simulate, SimulateOptions};
     use crate::session::ModelSpec;
 
@@ -787,7 +789,7 @@ mod tests {
         let mut spec = ModelSpec::new("sprung-pendulum");
         spec.prescribe = vec![("theta".into(), "Omega*t".into())];
         spec.set = vec![("Omega".into(), 1.0), ("g".into(), 0.0)];
-        let mut s = Session::load(&spec).unwrap();
+        let s = Session::load(&spec).unwrap();
         let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
         let p = s.params.clone();
         let bc = BoundaryCurveSpec {
@@ -797,15 +799,7 @@ mod tests {
             references: vec![("omega_n".into(), "sqrt(k/m)".into())],
             boundary: BoundaryOptions::default(),
         };
-        let r = boundary_curve(
-            &mut s,
-            &x0,
-            &p,
-            StabilityKind::Modes,
-            &PointSettings::default(),
-            &bc,
-        )
-        .unwrap();
+        let r = boundary_curve(&ModesSettings::default(), &s, &x0, &p, &bc).unwrap();
         for (i, &k) in r.values.iter().enumerate() {
             let wn = k.sqrt();
             assert_eq!(r.crossings[i].len(), 1);
@@ -818,16 +812,8 @@ mod tests {
             ties: vec![("m".into(), "k/100".into())],
             ..bc
         };
-        let mut s = Session::load(&spec).unwrap();
-        let r = boundary_curve(
-            &mut s,
-            &x0,
-            &p,
-            StabilityKind::Modes,
-            &PointSettings::default(),
-            &bc,
-        )
-        .unwrap();
+        let s = Session::load(&spec).unwrap();
+        let r = boundary_curve(&ModesSettings::default(), &s, &x0, &p, &bc).unwrap();
         for i in 0..r.values.len() {
             assert!((r.first_unstable[i].unwrap() - 10.0).abs() < 1e-6);
         }
@@ -839,15 +825,8 @@ mod tests {
             vec![("m".to_string(), "nosuch*2".to_string())],
         ] {
             let bad = BoundaryCurveSpec { ties, ..bc.clone() };
-            let mut s = Session::load(&spec).unwrap();
-            let e = boundary_curve(
-                &mut s,
-                &x0,
-                &p,
-                StabilityKind::Modes,
-                &PointSettings::default(),
-                &bad,
-            );
+            let s = Session::load(&spec).unwrap();
+            let e = boundary_curve(&ModesSettings::default(), &s, &x0, &p, &bad);
             assert!(e.is_err());
         }
     }

@@ -10,52 +10,77 @@
 //! | `rtol` | f64 | 1e-10 | relative tolerance of the variational integration |
 //! | `atol` | f64 | 1e-12 | absolute tolerance |
 //! | `shooting` | bool | auto | find the periodic orbit first (default: when the equations are nonlinear in the states) |
-//! | `stability_tolerance` | f64 | 1e-6 | `max|μ|` within this of 1 is marginal |
+//! | `multiplier_tolerance` | f64 | 1e-8 | `max|μ|` within this of 1 is marginal (bounded); the stability metric of sweeps, boundaries and charts is `ln max|μ| − ln(1 + multiplier_tolerance)` |
 
+use super::point::{PointAnalysis, StabilityPoint};
 use super::{check_option, AnalysisError};
+use crate::plot::{plot_lines, Axis, Curve, LineKind, LinePanel, PlotStyle};
 use crate::results::{OutputDir, Table};
 use crate::session::Session;
+use hamel_num::boundary::{classify_multiplier, Crossing};
 use hamel_num::floquet::{
     check_period, floquet_with_jacobian, FloquetMethod, FloquetOptions, FloquetResult,
     ShootingOptions, Stability,
 };
+use hamel_num::linalg::Complex;
 use hamel_num::ode::OdeOptions;
 use serde::{Deserialize, Serialize};
 
-fn default_rtol() -> f64 {
-    1e-10
-}
-fn default_atol() -> f64 {
-    1e-12
-}
-fn default_stab() -> f64 {
-    1e-6
+/// The defaults of [`FloquetSettings`], in one place.
+pub mod defaults {
+    /// Relative tolerance of the variational integration.
+    pub const RTOL: f64 = 1e-10;
+    /// Absolute tolerance of the variational integration.
+    pub const ATOL: f64 = 1e-12;
+    /// `max|μ|` within this of 1 is marginal (bounded), not unstable.
+    pub const MULTIPLIER_TOLERANCE: f64 = 1e-8;
+    pub(crate) fn rtol() -> f64 {
+        RTOL
+    }
+    pub(crate) fn atol() -> f64 {
+        ATOL
+    }
+    pub(crate) fn multiplier_tolerance() -> f64 {
+        MULTIPLIER_TOLERANCE
+    }
 }
 
-/// Settings of [`floquet`] (see the module table).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// Settings of [`floquet`] (see the module table): the same on the command line (`hamel
+/// floquet`, `hamel sweep floquet`, …) and in case files.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, clap::Args)]
 #[serde(deny_unknown_fields)]
 pub struct FloquetSettings {
+    /// The period (s); read off the equations at each parameter value when absent.
     #[serde(default)]
+    #[arg(long)]
     pub period: Option<f64>,
-    #[serde(default = "default_rtol")]
+    /// Relative tolerance of the variational integration.
+    #[serde(default = "defaults::rtol")]
+    #[arg(long, default_value = "1e-10")]
     pub rtol: f64,
-    #[serde(default = "default_atol")]
+    /// Absolute tolerance of the variational integration.
+    #[serde(default = "defaults::atol")]
+    #[arg(long, default_value = "1e-12")]
     pub atol: f64,
+    /// Find the periodic orbit by Newton shooting first (default: when the equations are
+    /// nonlinear in the states).
     #[serde(default)]
+    #[arg(long)]
     pub shooting: Option<bool>,
-    #[serde(default = "default_stab")]
-    pub stability_tolerance: f64,
+    /// `max|μ|` within this of 1 counts as marginal (bounded).
+    #[serde(default = "defaults::multiplier_tolerance")]
+    #[arg(long, default_value = "1e-8")]
+    pub multiplier_tolerance: f64,
 }
 
 impl Default for FloquetSettings {
     fn default() -> Self {
         FloquetSettings {
             period: None,
-            rtol: default_rtol(),
-            atol: default_atol(),
+            rtol: defaults::RTOL,
+            atol: defaults::ATOL,
             shooting: None,
-            stability_tolerance: default_stab(),
+            multiplier_tolerance: defaults::MULTIPLIER_TOLERANCE,
         }
     }
 }
@@ -65,13 +90,15 @@ impl Default for FloquetSettings {
 pub struct FloquetReport {
     pub model: String,
     pub state_names: Vec<String>,
+    /// The tolerance the verdict used (see [`FloquetSettings::multiplier_tolerance`]).
+    pub multiplier_tolerance: f64,
     pub result: FloquetResult,
 }
 
 /// The period to use: the explicit one (checked to be a period of the equations) or the one
 /// read off the expressions.
 pub fn resolve_period(
-    session: &mut Session,
+    session: &Session,
     x0: &[f64],
     params: &[f64],
     explicit: Option<f64>,
@@ -92,13 +119,7 @@ pub fn resolve_period(
     }
 }
 
-/// Floquet multipliers of the session's equations over one period.
-pub fn floquet(
-    session: &mut Session,
-    x0: &[f64],
-    params: &[f64],
-    settings: &FloquetSettings,
-) -> Result<FloquetReport, AnalysisError> {
+fn check_settings(settings: &FloquetSettings) -> Result<(), AnalysisError> {
     check_option(
         "rtol",
         settings.rtol,
@@ -111,6 +132,29 @@ pub fn floquet(
         settings.atol > 0.0,
         "a positive tolerance",
     )?;
+    check_option(
+        "multiplier_tolerance",
+        settings.multiplier_tolerance,
+        settings.multiplier_tolerance >= 0.0,
+        "a non-negative tolerance",
+    )?;
+    if let Some(t) = settings.period {
+        check_option("period", t, t > 0.0, "a positive period (s)")?;
+    }
+    Ok(())
+}
+
+/// Floquet multipliers of the session's equations over one period.
+///
+/// This one function is the Floquet analysis of `hamel floquet`, of every sweep point,
+/// boundary evaluation and chart cell.
+pub fn floquet(
+    session: &Session,
+    x0: &[f64],
+    params: &[f64],
+    settings: &FloquetSettings,
+) -> Result<FloquetReport, AnalysisError> {
+    check_settings(settings)?;
     let period = resolve_period(session, x0, params, settings.period)?;
     let linear = session.compiled.linear_in_states().unwrap_or(false);
     let shooting = settings.shooting.unwrap_or(!linear);
@@ -124,8 +168,9 @@ pub fn floquet(
         }),
         linear_in_states: linear,
         shooting: shooting.then(ShootingOptions::default),
+        // an explicit period was checked by resolve_period
         check_period: false,
-        stability_tol: settings.stability_tolerance,
+        stability_tol: settings.multiplier_tolerance,
     };
     let result = floquet_with_jacobian(&session.compiled, x0, params, &opts).map_err(|source| {
         AnalysisError::Floquet {
@@ -136,8 +181,140 @@ pub fn floquet(
     Ok(FloquetReport {
         model: session.name().to_string(),
         state_names: hamel_num::Dynamics::state_names(&session.compiled),
+        multiplier_tolerance: settings.multiplier_tolerance,
         result,
     })
+}
+
+impl PointAnalysis for FloquetSettings {
+    type Point = FloquetReport;
+    fn name(&self) -> &'static str {
+        "floquet"
+    }
+    fn check(&self, session: &Session, _x0: &[f64], _params: &[f64]) -> Result<(), AnalysisError> {
+        check_settings(self)?;
+        if self.period.is_none() {
+            session.periodic_terms()?;
+        }
+        Ok(())
+    }
+    fn evaluate(
+        &self,
+        session: &Session,
+        x0: &[f64],
+        params: &[f64],
+    ) -> Result<FloquetReport, AnalysisError> {
+        floquet(session, x0, params, self)
+    }
+}
+
+impl StabilityPoint for FloquetReport {
+    /// `ln max|μ| − ln(1 + tolerance)`: growth per period beyond the marginal band, so
+    /// undamped systems, whose stable multipliers sit on the unit circle to round-off, stay on
+    /// the stable side.
+    fn metric(&self) -> f64 {
+        self.result.max_abs_multiplier.ln() - self.multiplier_tolerance.ln_1p()
+    }
+    fn metric_name() -> &'static str {
+        "log_max_multiplier"
+    }
+    fn classify(&self) -> Crossing {
+        let crit = self
+            .result
+            .multipliers
+            .iter()
+            .map(|&z| Complex::from(z))
+            .max_by(|a, b| a.abs().total_cmp(&b.abs()))
+            .unwrap_or_default();
+        let kind = classify_multiplier(crit.re, crit.im, 1e-4 * crit.abs().max(1.0));
+        // the response frequency of the critical Floquet solution: arg(μ)/T (π/T for a −1
+        // multiplier: period doubling)
+        let w = crit.im.atan2(crit.re).abs() / self.result.period;
+        Crossing {
+            kind,
+            frequency_rad_s: Some(w),
+        }
+    }
+    fn roots(&self) -> Vec<(Complex, Vec<Complex>)> {
+        self.result
+            .multipliers
+            .iter()
+            .map(|&z| (Complex::from(z), Vec::new()))
+            .collect()
+    }
+    fn reorder_roots(&mut self, order: &[usize]) {
+        let m = &self.result.multipliers;
+        let e = &self.result.exponents;
+        let (m2, e2) = order.iter().map(|&j| (m[j], e[j])).unzip();
+        self.result.multipliers = m2;
+        self.result.exponents = e2;
+    }
+    fn sweep_table(points: &[Self], mut t: Table) -> Table {
+        t = t
+            .column(
+                "period",
+                "s",
+                points.iter().map(|p| p.result.period).collect(),
+            )
+            .column(
+                "max_abs_multiplier",
+                "",
+                points.iter().map(|p| p.result.max_abs_multiplier).collect(),
+            );
+        let n = points
+            .first()
+            .map(|p| p.result.multipliers.len())
+            .unwrap_or(0);
+        for j in 0..n {
+            let get = |f: &dyn Fn(Complex) -> f64| -> Vec<f64> {
+                points
+                    .iter()
+                    .map(|p| {
+                        p.result
+                            .multipliers
+                            .get(j)
+                            .map(|&z| f(Complex::from(z)))
+                            .unwrap_or(f64::NAN)
+                    })
+                    .collect()
+            };
+            t = t
+                .column(format!("mu_re_{}", j + 1), "", get(&|z| z.re))
+                .column(format!("mu_im_{}", j + 1), "", get(&|z| z.im));
+        }
+        t
+    }
+    fn write_sweep_plots(
+        _points: &[Self],
+        values: &[f64],
+        parameter: &Axis,
+        title: &str,
+        table: &Table,
+        out: &OutputDir,
+        stem: &str,
+    ) -> Result<(), AnalysisError> {
+        let mx = table
+            .get("max_abs_multiplier")
+            .map(|c| c.values.clone())
+            .unwrap_or_default();
+        let panels = vec![LinePanel {
+            title: "largest Floquet multiplier".into(),
+            x_axis: parameter.clone(),
+            y_axis: Axis::new("max |μ|", ""),
+            curves: vec![Curve::new("max |μ|", values, &mx).kind(LineKind::Solid)],
+            reference_y: vec![1.0],
+            reference_x: vec![],
+        }];
+        for ext in ["png", "svg"] {
+            plot_lines(
+                out.file_path(&format!("{stem}-multipliers.{ext}"))?,
+                title,
+                &panels,
+                &PlotStyle::default(),
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl FloquetReport {
@@ -194,10 +371,10 @@ mod tests {
         let mut spec = ModelSpec::new("sprung-pendulum");
         spec.prescribe = vec![("theta".into(), "Omega*t".into())];
         spec.set = vec![("Omega".into(), 2.0)];
-        let mut s = Session::load(&spec).unwrap();
+        let s = Session::load(&spec).unwrap();
         let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
         let p = s.params.clone();
-        let rep = floquet(&mut s, &x0, &p, &FloquetSettings::default()).unwrap();
+        let rep = floquet(&s, &x0, &p, &FloquetSettings::default()).unwrap();
         assert!((rep.result.period - std::f64::consts::PI).abs() < 1e-12);
         assert!(
             rep.result.liouville_error() < 1e-8,
@@ -223,19 +400,19 @@ mod tests {
         let mut spec = ModelSpec::new("sprung-pendulum");
         spec.prescribe = vec![("theta".into(), "theta0*sin(omega*t)".into())];
         spec.set = vec![("theta0".into(), 0.3), ("omega".into(), 1.0)];
-        let mut s = Session::load(&spec).unwrap();
+        let s = Session::load(&spec).unwrap();
         let x0 = s.initial_state(&[("r".into(), 1.0)]).unwrap();
         let p = s.params.clone();
         let st = FloquetSettings {
             period: Some(1.0),
             ..FloquetSettings::default()
         };
-        assert!(floquet(&mut s, &x0, &p, &st).is_err());
+        assert!(floquet(&s, &x0, &p, &st).is_err());
         let st = FloquetSettings {
             period: Some(-1.0),
             ..FloquetSettings::default()
         };
-        let e = floquet(&mut s, &x0, &p, &st).unwrap_err();
+        let e = floquet(&s, &x0, &p, &st).unwrap_err();
         assert!(e.to_string().contains("period"), "{e}");
     }
 }

@@ -10,15 +10,18 @@
 //! | sweeps, boundaries, charts | [`stability`] | either of the two above at each point |
 //! | boundary curves, side-by-side simulations | [`compose`] | the analyses above |
 
+pub mod boundary;
+pub mod chart;
 pub mod compose;
 pub mod floquet;
 pub mod modes;
+pub mod point;
 pub mod simulate;
-pub mod stability;
+pub mod sweep;
 
 use crate::plot::PlotError;
 use crate::results::OutputError;
-use crate::session::SessionError;
+use crate::session::{Session, SessionError};
 
 /// Makes a progress callback `(done, total)` for the named analysis, or none (no terminal).
 pub type ProgressFactory<'a> = &'a dyn Fn(&str) -> Option<Box<dyn Fn(usize, usize) + Sync>>;
@@ -52,8 +55,8 @@ pub enum AnalysisError {
         #[source]
         source: hamel_num::floquet::FloquetError,
     },
-    #[error("`{model}` depends explicitly on time (prescribed motion or t in the model), so it has no equilibrium to take modes about; use `floquet` for periodic motion, or prescribe a motion that makes the equations time-invariant")]
-    TimeDependent { model: String },
+    #[error("`{model}` depends explicitly on time (prescribed motion or t in the model), so it has no equilibrium to take modes about; {advice}")]
+    TimeDependent { model: String, advice: String },
     #[error("invalid option `{name}` = {value}: {expected}")]
     BadOption {
         name: String,
@@ -71,6 +74,51 @@ pub enum AnalysisError {
     Output(#[from] OutputError),
     #[error(transparent)]
     Plot(#[from] PlotError),
+}
+
+/// What to do about equations that change with time when modes are asked for: whether the time
+/// dependence is only in forcing terms (the state matrix does not change), and which
+/// parameters, set to zero, remove it.
+pub(crate) fn time_dependence_advice(session: &Session, x0: &[f64], params: &[f64]) -> String {
+    use hamel_num::Jacobian;
+    let sys = &session.compiled;
+    let n = hamel_num::Dynamics::nstates(sys);
+    let jac_at = |t: f64| {
+        let mut a = vec![0.0; n * n];
+        sys.jacobian_into(t, x0, params, &mut a);
+        a
+    };
+    let a0 = jac_at(0.0);
+    let scale = a0.iter().fold(1e-300f64, |m: f64, v: &f64| m.max(v.abs()));
+    let forcing_only = sys.has_jacobian()
+        && [0.37, 1.9, 7.3].iter().all(|&t| {
+            jac_at(t)
+                .iter()
+                .zip(&a0)
+                .all(|(a, b): (&f64, &f64)| (a - b).abs() <= 1e-12 * scale)
+        });
+    let names = hamel_num::Dynamics::param_names(sys);
+    let removers: Vec<String> = (0..params.len())
+        .filter(|&k| params[k] != 0.0)
+        .filter(|&k| {
+            let mut p = params.to_vec();
+            p[k] = 0.0;
+            !session.varies_in_time(x0, &p)
+        })
+        .map(|k| format!("`{}`", names[k]))
+        .collect();
+    let mut advice = String::new();
+    if forcing_only {
+        advice.push_str("the time dependence is only in forcing terms (the state matrix does not change with time), so the modes exist about a moving point; ");
+    }
+    if !removers.is_empty() {
+        advice.push_str(&format!(
+            "setting {} to 0 (--set NAME=0) makes the equations time-invariant; ",
+            removers.join(" or ")
+        ));
+    }
+    advice.push_str("use `floquet` for periodic motion");
+    advice
 }
 
 /// Check an option is a finite number satisfying `ok`.

@@ -12,37 +12,55 @@
 //! real root; equal to the natural frequency on a stability boundary), `angular_frequency`
 //! the same in rad/s, `natural_frequency` `|λ| / 2π` (Hz).
 
+use super::point::{PointAnalysis, StabilityPoint};
 use super::AnalysisError;
+use crate::plot::{
+    plot_lines, plot_root_locus, Axis, Curve, LinePanel, PlotStyle, RootColouring, RootLocus,
+    RootLocusPoint,
+};
 use crate::results::{OutputDir, Table};
 use crate::session::Session;
+use hamel_num::boundary::{BoundaryKind, Crossing};
 use hamel_num::equilibrium::{equilibrium_exact, EquilibriumOptions};
-use hamel_num::linalg::DenseMatrix;
-use hamel_num::modes::{modes_of_matrix, ModeStability, ModesOptions, ModesResult};
+use hamel_num::linalg::{Complex, DenseMatrix};
+use hamel_num::modes::{modes_of_matrix_par, ModeStability, ModesOptions, ModesResult};
 use hamel_num::{Dynamics, Jacobian};
 use serde::{Deserialize, Serialize};
 
-fn yes() -> bool {
-    true
-}
-fn default_tol() -> f64 {
-    1e-9
+/// The defaults of [`ModesSettings`], in one place.
+pub mod defaults {
+    /// Solve for the equilibrium first.
+    pub const EQUILIBRIUM: bool = true;
+    /// `Re λ` within this (relative) is marginal.
+    pub const STABILITY_TOLERANCE: f64 = 1e-9;
+    pub(crate) fn equilibrium() -> bool {
+        EQUILIBRIUM
+    }
+    pub(crate) fn stability_tolerance() -> f64 {
+        STABILITY_TOLERANCE
+    }
 }
 
-/// Settings of [`modes`] (see the module table).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// Settings of [`modes`] (see the module table): the same on the command line (`hamel modes`,
+/// `hamel sweep modes`, …) and in case files.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, clap::Args)]
 #[serde(deny_unknown_fields)]
 pub struct ModesSettings {
-    #[serde(default = "yes")]
+    /// Take the modes about the initial state as given (no Newton equilibrium first).
+    #[serde(default = "defaults::equilibrium")]
+    #[arg(long = "no-equilibrium", action = clap::ArgAction::SetFalse)]
     pub equilibrium: bool,
-    #[serde(default = "default_tol")]
+    /// `Re λ` within this tolerance (relative to the mode's |λ|) counts as marginal.
+    #[serde(default = "defaults::stability_tolerance")]
+    #[arg(long, default_value = "1e-9")]
     pub stability_tolerance: f64,
 }
 
 impl Default for ModesSettings {
     fn default() -> Self {
         ModesSettings {
-            equilibrium: true,
-            stability_tolerance: default_tol(),
+            equilibrium: defaults::EQUILIBRIUM,
+            stability_tolerance: defaults::STABILITY_TOLERANCE,
         }
     }
 }
@@ -56,6 +74,10 @@ pub struct ModesReport {
     pub state_names: Vec<String>,
     /// The state matrix there, row-major.
     pub state_matrix: Vec<f64>,
+    /// `max_i |x'_i|` at the operating point: zero (to round-off) at an equilibrium.
+    pub equilibrium_residual: f64,
+    /// What the user should know (the operating point is not an equilibrium, …).
+    pub warnings: Vec<String>,
     pub result: ModesResult,
 }
 
@@ -67,43 +89,89 @@ pub fn state_matrix(session: &Session, t: f64, x: &[f64], params: &[f64]) -> Vec
     a
 }
 
-/// Newton for the equilibrium from `x0` (when asked), then the modes there.
+/// The checks of [`modes`] that do not need the equilibrium.
+fn check_modes(
+    session: &Session,
+    x0: &[f64],
+    params: &[f64],
+    settings: &ModesSettings,
+) -> Result<(), AnalysisError> {
+    super::check_option(
+        "stability_tolerance",
+        settings.stability_tolerance,
+        settings.stability_tolerance >= 0.0,
+        "a non-negative tolerance",
+    )?;
+    if session.varies_in_time(x0, params) {
+        return Err(AnalysisError::TimeDependent {
+            model: session.name().to_string(),
+            advice: super::time_dependence_advice(session, x0, params),
+        });
+    }
+    // a singular start (r = 0 for a polar coordinate, say) is named, not a NaN residual, and
+    // impossible inertia (a negative mass) is refused rather than reported as "divergence"
+    session
+        .compiled
+        .check_mass_positive_definite(0.0, x0, params)
+        .map_err(|e| AnalysisError::Session(e.into()))?;
+    Ok(())
+}
+
+/// Newton for the equilibrium from `x0` (when asked), then the modes there. Equations linear
+/// in the states have one state matrix everywhere: when their equilibrium is not unique (a
+/// free body: rigid-body modes) the modes are taken about `x0`, with a warning.
+///
+/// This one function is the modes analysis of `hamel modes`, of every sweep point, boundary
+/// evaluation and chart cell.
 pub fn modes(
     session: &Session,
     x0: &[f64],
     params: &[f64],
     settings: &ModesSettings,
 ) -> Result<ModesReport, AnalysisError> {
-    if session.varies_in_time(x0, params) {
-        return Err(AnalysisError::TimeDependent {
-            model: session.name().to_string(),
-        });
-    }
+    check_modes(session, x0, params, settings)?;
     let sys = &session.compiled;
     let model = session.name().to_string();
-    // a singular start (r = 0 for a polar coordinate, say) is named, not a NaN residual
-    sys.check_mass_matrix(0.0, x0, params)
-        .map_err(|e| AnalysisError::Session(e.into()))?;
+    let linear = sys.linear_in_states().unwrap_or(false);
+    let mut warnings = Vec::new();
     let x = if settings.equilibrium {
-        equilibrium_exact(sys, x0, params, &EquilibriumOptions::default())
-            .map_err(|source| AnalysisError::Equilibrium {
-                model: model.clone(),
-                source,
-            })?
-            .x
+        match equilibrium_exact(sys, x0, params, &EquilibriumOptions::default()) {
+            Ok(e) => e.x,
+            Err(e) if linear => {
+                warnings.push(format!(
+                    "no unique equilibrium ({e}); the equations are linear in the states, so the modes about the initial state are those of every state"
+                ));
+                x0.to_vec()
+            }
+            Err(source) => {
+                return Err(AnalysisError::Equilibrium {
+                    model: model.clone(),
+                    source,
+                })
+            }
+        }
     } else {
         x0.to_vec()
     };
+    let dx = sys.rhs(0.0, &x, params);
+    let residual = dx.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    if !settings.equilibrium && (residual > 1e-8 * scale || residual.is_nan()) {
+        warnings.push(format!(
+            "the initial state is not an equilibrium (max |x'| = {residual:e}); the modes are those of the equations linearised about a point the motion leaves"
+        ));
+    }
     let a = state_matrix(session, 0.0, &x, params);
     let n = sys.nstates();
     let opts = ModesOptions {
         stability_tolerance: settings.stability_tolerance,
         ..ModesOptions::default()
     };
-    let result = modes_of_matrix(
+    let result = modes_of_matrix_par(
         &DenseMatrix::from_row_major(n, n, a.clone()),
         &sys.state_names(),
         &opts,
+        faer::Par::Seq,
     )
     .map_err(|source| AnalysisError::Modes {
         model: model.clone(),
@@ -114,8 +182,195 @@ pub fn modes(
         operating_point: x,
         state_names: sys.state_names(),
         state_matrix: a,
+        equilibrium_residual: residual,
+        warnings,
         result,
     })
+}
+
+impl PointAnalysis for ModesSettings {
+    type Point = ModesReport;
+    fn name(&self) -> &'static str {
+        "modes"
+    }
+    fn check(&self, session: &Session, x0: &[f64], params: &[f64]) -> Result<(), AnalysisError> {
+        check_modes(session, x0, params, self)
+    }
+    fn evaluate(
+        &self,
+        session: &Session,
+        x0: &[f64],
+        params: &[f64],
+    ) -> Result<ModesReport, AnalysisError> {
+        modes(session, x0, params, self)
+    }
+}
+
+impl StabilityPoint for ModesReport {
+    /// `max Re λ` less the modal analysis' own marginal band, so round-off on an undamped mode
+    /// (Re λ ~ 1e-16) does not make boundaries (1/s).
+    fn metric(&self) -> f64 {
+        self.result.max_growth_rate - self.result.tolerance
+    }
+    fn metric_name() -> &'static str {
+        "max_growth_rate"
+    }
+    fn classify(&self) -> Crossing {
+        let crit = self
+            .result
+            .modes
+            .iter()
+            .max_by(|a, b| a.eigenvalue.re.total_cmp(&b.eigenvalue.re));
+        match crit {
+            Some(c) if c.is_real => Crossing {
+                kind: BoundaryKind::Divergence,
+                frequency_rad_s: Some(0.0),
+            },
+            Some(c) => Crossing {
+                kind: BoundaryKind::Flutter,
+                frequency_rad_s: Some(c.eigenvalue.im.abs()),
+            },
+            None => Crossing {
+                kind: BoundaryKind::Unclassified,
+                frequency_rad_s: None,
+            },
+        }
+    }
+    fn roots(&self) -> Vec<(Complex, Vec<Complex>)> {
+        self.result
+            .modes
+            .iter()
+            .map(|m| (m.eigenvalue, m.shape.clone()))
+            .collect()
+    }
+    fn reorder_roots(&mut self, order: &[usize]) {
+        let mut slots: Vec<Option<_>> = std::mem::take(&mut self.result.modes)
+            .into_iter()
+            .map(Some)
+            .collect();
+        self.result.modes = order
+            .iter()
+            .map(|&j| slots[j].take().expect("assignment is a permutation"))
+            .collect();
+    }
+    fn sweep_table(points: &[Self], mut t: Table) -> Table {
+        let nm = points.first().map(|m| m.result.modes.len()).unwrap_or(0);
+        for j in 0..nm {
+            let get = |f: &dyn Fn(&hamel_num::modes::Mode) -> f64| -> Vec<f64> {
+                points
+                    .iter()
+                    .map(|m| m.result.modes.get(j).map(f).unwrap_or(f64::NAN))
+                    .collect()
+            };
+            t = t
+                .column(format!("re_{}", j + 1), "1/s", get(&|m| m.eigenvalue.re))
+                .column(format!("im_{}", j + 1), "rad/s", get(&|m| m.eigenvalue.im))
+                .column(
+                    format!("frequency_{}", j + 1),
+                    "Hz",
+                    get(&|m| m.damped_frequency_hz),
+                )
+                .column(
+                    format!("damping_ratio_{}", j + 1),
+                    "",
+                    get(&|m| m.damping_ratio),
+                );
+        }
+        t
+    }
+    fn write_sweep_plots(
+        points: &[Self],
+        values: &[f64],
+        parameter: &Axis,
+        title: &str,
+        table: &Table,
+        out: &OutputDir,
+        stem: &str,
+    ) -> Result<(), AnalysisError> {
+        let Some(m0) = points.first() else {
+            return Ok(());
+        };
+        let style = PlotStyle::default();
+        let mut pts = Vec::new();
+        for (k, m) in points.iter().enumerate() {
+            for (j, md) in m.result.modes.iter().enumerate() {
+                pts.push(RootLocusPoint {
+                    real: md.eigenvalue.re,
+                    imag: md.eigenvalue.im,
+                    parameter: values[k],
+                    mode: j,
+                });
+            }
+        }
+        let locus = RootLocus::new(&pts, RootColouring::Parameter(parameter.clone()));
+        for ext in ["png", "svg"] {
+            plot_root_locus(
+                out.file_path(&format!("{stem}-locus.{ext}"))?,
+                title,
+                &locus,
+                &style,
+            )?;
+        }
+        let nm = m0.result.modes.len();
+        let column = |name: String| {
+            table
+                .get(&name)
+                .map(|c| c.values.clone())
+                .unwrap_or_default()
+        };
+        let freq: Vec<Vec<f64>> = (0..nm)
+            .map(|j| column(format!("frequency_{}", j + 1)))
+            .collect();
+        let damp: Vec<Vec<f64>> = (0..nm)
+            .map(|j| column(format!("damping_ratio_{}", j + 1)))
+            .collect();
+        // one curve per conjugate pair / real root: keep the modes with Im >= 0
+        let keep: Vec<usize> = (0..nm)
+            .filter(|&j| m0.result.modes[j].eigenvalue.im >= 0.0)
+            .collect();
+        let label = |j: usize| {
+            format!(
+                "mode {} ({} Hz at start)",
+                j + 1,
+                crate::format::fmt_sig(m0.result.modes[j].damped_frequency_hz, 4)
+            )
+        };
+        let freq_curves: Vec<Curve<'_>> = keep
+            .iter()
+            .map(|&j| Curve::new(label(j), values, &freq[j]))
+            .collect();
+        let damp_curves: Vec<Curve<'_>> = keep
+            .iter()
+            .map(|&j| Curve::new(label(j), values, &damp[j]))
+            .collect();
+        let panels = vec![
+            LinePanel {
+                title: "frequency".into(),
+                x_axis: parameter.clone(),
+                y_axis: Axis::new("damped frequency", "Hz"),
+                curves: freq_curves,
+                reference_y: vec![],
+                reference_x: vec![],
+            },
+            LinePanel {
+                title: "damping".into(),
+                x_axis: parameter.clone(),
+                y_axis: Axis::new("damping ratio", ""),
+                curves: damp_curves,
+                reference_y: vec![0.0],
+                reference_x: vec![],
+            },
+        ];
+        for ext in ["png", "svg"] {
+            plot_lines(
+                out.file_path(&format!("{stem}-frequency.{ext}"))?,
+                title,
+                &panels,
+                &style,
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl ModesReport {
@@ -162,6 +417,8 @@ impl ModesReport {
             "modes": modes,
             "stable": self.result.stable,
             "operating_point": op,
+            "equilibrium_residual": self.equilibrium_residual,
+            "warnings": self.warnings,
         })
     }
 

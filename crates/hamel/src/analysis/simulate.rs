@@ -4,11 +4,12 @@
 //! |---|---|---|---|
 //! | `t_end` | f64 | (required) | end time (s) |
 //! | `t_start` | f64 | 0 | start time (s) |
-//! | `method` | `dop853` \| `dopri5` \| `radau5` | `dop853` | integrator (`radau5` for stiff systems) |
+//! | `integrator` | `dop853` \| `dopri5` \| `radau5` | `dop853` | integrator (`radau5` for stiff systems) |
 //! | `rtol` | f64 | 1e-9 | relative tolerance per step |
 //! | `atol` | f64 | 1e-12 | absolute tolerance per step (state units) |
 //! | `samples` | usize | 2001 | output points, equally spaced in time, sampled from the dense output (the solution does not depend on it) |
 //! | `max_steps` | usize | 1 000 000 | step attempts before the run is declared stuck |
+//! | `divergence_bound` | f64 | 1e12 | `|x_i|` beyond which the motion is declared divergent |
 
 use super::{check_option, AnalysisError};
 use crate::plot::{plot_time_history, Axis, LineKind, PlotStyle, Signal, TimePanel};
@@ -19,7 +20,7 @@ use hamel_num::Dynamics;
 use serde::{Deserialize, Serialize};
 
 /// Integration method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum OdeMethod {
     /// Dormand–Prince 8(5,3), explicit, adaptive.
@@ -43,36 +44,72 @@ impl OdeMethod {
     }
 }
 
-fn default_samples() -> usize {
-    2001
-}
-fn default_rtol() -> f64 {
-    1e-9
-}
-fn default_atol() -> f64 {
-    1e-12
-}
-fn default_max_steps() -> usize {
-    1_000_000
+/// The defaults of [`SimulateOptions`], in one place.
+pub mod defaults {
+    /// Output points.
+    pub const SAMPLES: usize = 2001;
+    /// Relative tolerance per step.
+    pub const RTOL: f64 = 1e-9;
+    /// Absolute tolerance per step.
+    pub const ATOL: f64 = 1e-12;
+    /// Step attempts before the run is declared stuck.
+    pub const MAX_STEPS: usize = 1_000_000;
+    /// `|x_i|` beyond which the motion is declared divergent.
+    pub const DIVERGENCE_BOUND: f64 = 1e12;
+    pub(crate) fn samples() -> usize {
+        SAMPLES
+    }
+    pub(crate) fn rtol() -> f64 {
+        RTOL
+    }
+    pub(crate) fn atol() -> f64 {
+        ATOL
+    }
+    pub(crate) fn max_steps() -> usize {
+        MAX_STEPS
+    }
+    pub(crate) fn divergence_bound() -> f64 {
+        DIVERGENCE_BOUND
+    }
 }
 
-/// Settings of [`simulate`] (see the module table).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// Settings of [`simulate`] (see the module table): the same on the command line (`hamel
+/// simulate`) and in case files (`kind = "simulate"`, and the runs of `compare`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, clap::Args)]
 #[serde(deny_unknown_fields)]
 pub struct SimulateOptions {
+    /// End time (s); after the start time.
+    #[arg(long)]
     pub t_end: f64,
+    /// Start time (s).
     #[serde(default)]
+    #[arg(long, default_value = "0")]
     pub t_start: f64,
-    #[serde(default)]
+    /// Integrator (radau5 for stiff systems).
+    #[serde(default, rename = "integrator")]
+    #[arg(long = "integrator", value_enum, default_value = "dop853")]
     pub method: OdeMethod,
-    #[serde(default = "default_rtol")]
+    /// Relative tolerance per step.
+    #[serde(default = "defaults::rtol")]
+    #[arg(long, default_value = "1e-9")]
     pub rtol: f64,
-    #[serde(default = "default_atol")]
+    /// Absolute tolerance per step (state units).
+    #[serde(default = "defaults::atol")]
+    #[arg(long, default_value = "1e-12")]
     pub atol: f64,
-    #[serde(default = "default_samples")]
+    /// Output points, equally spaced, taken from the dense output (the solution does not
+    /// depend on them).
+    #[serde(default = "defaults::samples")]
+    #[arg(long, default_value = "2001")]
     pub samples: usize,
-    #[serde(default = "default_max_steps")]
+    /// Step attempts before the run is declared stuck.
+    #[serde(default = "defaults::max_steps")]
+    #[arg(long, default_value = "1000000")]
     pub max_steps: usize,
+    /// `|x_i|` beyond which the motion is declared divergent (state units).
+    #[serde(default = "defaults::divergence_bound")]
+    #[arg(long, default_value = "1e12")]
+    pub divergence_bound: f64,
 }
 
 impl SimulateOptions {
@@ -82,10 +119,11 @@ impl SimulateOptions {
             t_end,
             t_start: 0.0,
             method: OdeMethod::default(),
-            rtol: default_rtol(),
-            atol: default_atol(),
-            samples: default_samples(),
-            max_steps: default_max_steps(),
+            rtol: defaults::RTOL,
+            atol: defaults::ATOL,
+            samples: defaults::SAMPLES,
+            max_steps: defaults::MAX_STEPS,
+            divergence_bound: defaults::DIVERGENCE_BOUND,
         }
     }
 }
@@ -150,13 +188,22 @@ pub fn simulate(
     params: &[f64],
     opts: &SimulateOptions,
 ) -> Result<Simulation, AnalysisError> {
+    check_option("t_start", opts.t_start, true, "a finite start time (s)")?;
     check_option(
         "t_end",
         opts.t_end,
-        opts.t_end != opts.t_start,
-        "a finite end time different from the start time",
+        opts.t_end > opts.t_start,
+        &format!(
+            "a finite end time after the start time t_start = {} s (hamel integrates forward in time)",
+            opts.t_start
+        ),
     )?;
-    check_option("t_start", opts.t_start, true, "a finite start time")?;
+    check_option(
+        "divergence_bound",
+        opts.divergence_bound,
+        opts.divergence_bound > 0.0,
+        "a positive bound on |x_i|",
+    )?;
     check_option(
         "rtol",
         opts.rtol,
@@ -177,12 +224,13 @@ pub fn simulate(
         });
     }
     let sys = &session.compiled;
-    sys.check_mass_matrix(opts.t_start, x0, params)
+    sys.check_mass_positive_definite(opts.t_start, x0, params)
         .map_err(crate::session::SessionError::from)?;
     let ode = OdeOptions {
         rtol: opts.rtol,
         atol: opts.atol,
         max_steps: opts.max_steps,
+        blowup_bound: opts.divergence_bound,
         ..OdeOptions::default()
     };
     let k = opts.samples;

@@ -137,7 +137,8 @@ pub fn rhs_mismatches(s: &mut Session, rhs: &dyn Dynamics, pt: &Point) -> Vec<St
         bad.push(format!("{}: non-finite right-hand side {dx:?}", s.name()));
         return bad;
     }
-    let residual = s.eom.residual(&mut s.ctx);
+    let eom = s.eom.clone();
+    let residual = eom.residual(&mut s.ctx);
     let vals = values(s, pt, Some(&dx[n..]));
     let res = tree_eval(s, &residual, &vals);
     // the size of the residual's terms: Σ_j |M_ij u'_j| + |f_i|
