@@ -40,11 +40,13 @@ enum Commands {
     Modes(modes_cmd::ModesArgs),
     /// Floquet multipliers of time-periodic equations over one period.
     Floquet(floquet_cmd::FloquetArgs),
-    /// Sweep one parameter through a stability analysis (modes or floquet).
+    /// Sweep one parameter through a stability analysis (modes or floquet); writes into
+    /// hamel-out/MODEL-sweep (or --out), never over an existing folder without --force.
     Sweep(stability_cmd::SweepArgs),
     /// Find and classify every stability boundary of one parameter (modes or floquet).
     Boundary(stability_cmd::BoundaryArgs),
-    /// Stability chart over two parameters (modes or floquet), boundaries traced.
+    /// Stability chart over two parameters (modes or floquet), boundaries traced; writes into
+    /// hamel-out/MODEL-chart (or --out), never over an existing folder without --force.
     Chart(stability_cmd::ChartArgs),
     /// Run a case file: a model and a list of analyses, into one output folder.
     Run(run_cmd::RunArgs),

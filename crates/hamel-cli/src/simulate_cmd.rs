@@ -1,6 +1,7 @@
 //! `hamel simulate MODEL --t-end T [--out DIR] [--json]`: time history of the nonlinear
 //! equations; CSV of the states (and constraint forces of prescribed coordinates), PNG and SVG
-//! plots; `--json` prints `{"t": t_end, "state": {"r": …, "r'": …}}`.
+//! plots; `--json` prints `{"t": t_end, "state": {"r": …, "r'": …}, "units": {…}}`, with
+//! `--history` also `"history": {"t": [...], "r": [...], …}`.
 
 use crate::model_args::{out_dir, prepare_parent, ModelArgs, OutArgs};
 use clap::Args;
@@ -14,6 +15,9 @@ pub struct SimulateArgs {
     pub model: ModelArgs,
     #[command(flatten)]
     pub settings: SimulateOptions,
+    /// With --json: the whole history at the output times, not only the final state.
+    #[arg(long)]
+    pub history: bool,
     /// Print the final state as JSON (files are written only with --out).
     #[arg(long)]
     pub json: bool,
@@ -36,7 +40,12 @@ pub fn run(args: SimulateArgs) -> Result<(), Box<dyn Error>> {
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string(&sim.final_json())?);
+        let j = if args.history {
+            sim.history_json()
+        } else {
+            sim.final_json()
+        };
+        println!("{}", serde_json::to_string(&j)?);
     }
     Ok(())
 }

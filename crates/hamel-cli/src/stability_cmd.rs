@@ -147,6 +147,13 @@ pub struct BoundaryArgs {
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Also write `boundary.json` into this folder (never over an existing one without
+    /// --force).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// Replace an existing --out folder.
+    #[arg(long)]
+    pub force: bool,
 }
 
 pub fn run_boundary(args: BoundaryArgs) -> Result<(), Box<dyn Error>> {
@@ -167,6 +174,12 @@ pub fn run_boundary(args: BoundaryArgs) -> Result<(), Box<dyn Error>> {
         hi,
         opts: &opts,
     })?;
+    if let Some(path) = &args.out {
+        prepare_parent(path)?;
+        let out = OutputDir::create(path, args.force)?;
+        out.write_json("boundary.json", &rep.json())?;
+        out.finish()?;
+    }
     if args.json {
         println!("{}", serde_json::to_string(&rep.json())?);
     } else {

@@ -69,6 +69,7 @@ use crate::analysis::simulate::{simulate, SimulateOptions};
 use crate::analysis::sweep::sweep;
 use crate::analysis::sweep::DEFAULT_SWEEP_POINTS;
 use crate::analysis::AnalysisError;
+use crate::format::fmt_sig;
 use crate::results::{OutputDir, OutputError};
 use crate::session::{ModelCache, ModelSpec, Session};
 use crate::spec::{
@@ -391,17 +392,18 @@ impl std::fmt::Display for Outcome {
                 let last: Vec<String> = final_state
                     .iter()
                     .take(3)
-                    .map(|(n, v)| format!("{n} = {v:.6}"))
+                    .map(|(n, v)| format!("{n} = {}", fmt_sig(*v, 7)))
                     .collect();
-                write!(f, "t = {t_final}: {}", last.join(", "))
+                write!(f, "t = {} s: {}", fmt_sig(*t_final, 7), last.join(", "))
             }
             Outcome::Modes {
                 stable,
                 max_growth_rate,
             } => write!(
                 f,
-                "{}, max Re = {max_growth_rate:.6e} 1/s",
-                verdict(*stable)
+                "{}, max Re λ = {} 1/s",
+                verdict(*stable),
+                fmt_sig(*max_growth_rate, 7)
             ),
             Outcome::Floquet {
                 stable,
@@ -409,8 +411,10 @@ impl std::fmt::Display for Outcome {
                 period,
             } => write!(
                 f,
-                "{}, max |mu| = {max_abs_multiplier:.9}, T = {period:.6} s",
-                verdict(*stable)
+                "{}, max |mu| = {}, T = {} s",
+                verdict(*stable),
+                fmt_sig(*max_abs_multiplier, 9),
+                fmt_sig(*period, 7)
             ),
             Outcome::Swept { points, unstable } => {
                 write!(f, "{points} points, {unstable} unstable")
@@ -424,7 +428,7 @@ impl std::fmt::Display for Outcome {
                 }
                 let s: Vec<String> = crossings
                     .iter()
-                    .map(|c| format!("{} at {parameter} = {:.9}", c.kind, c.value))
+                    .map(|c| format!("{} at {parameter} = {}", c.kind, fmt_sig(c.value, 10)))
                     .collect();
                 write!(f, "{}", s.join("; "))
             }
@@ -433,7 +437,7 @@ impl std::fmt::Display for Outcome {
                 traced,
                 x_parameter,
             } => {
-                write!(f, "{:.2} % of cells stable", 100.0 * stable_fraction)?;
+                write!(f, "{} % of cells stable", fmt_sig(100.0 * stable_fraction, 4))?;
                 if let Some((n, at)) = traced {
                     write!(f, ", {n} boundaries traced at {at} values of {x_parameter}")?;
                 }
@@ -447,7 +451,8 @@ impl std::fmt::Display for Outcome {
                 smallest_unstable,
             } => write!(
                 f,
-                "{values} values of {outer}: unstable somewhere in {inner} at {unstable_at}; smallest unstable {inner} = {smallest_unstable:.6}"
+                "{values} values of {outer}: unstable somewhere in {inner} at {unstable_at}; smallest unstable {inner} = {}",
+                fmt_sig(*smallest_unstable, 7)
             ),
             Outcome::LinearForm { lines } => {
                 let s: Vec<String> = lines
@@ -460,7 +465,7 @@ impl std::fmt::Display for Outcome {
             Outcome::Compared { runs } => {
                 let s: Vec<String> = runs
                     .iter()
-                    .map(|(l, p, g)| format!("{l} [{p}]: envelope growth {g:.4} 1/s"))
+                    .map(|(l, p, g)| format!("{l} [{p}]: envelope growth {} 1/s", fmt_sig(*g, 4)))
                     .collect();
                 write!(f, "{}", s.join("; "))
             }
@@ -1468,9 +1473,7 @@ set = { g = 9.81, Omega = 2.0 }
         let s = case.run(&out, false, &|_| None).unwrap();
         assert_eq!(s.rows.len(), 3);
         assert!(
-            s.rows[0]
-                .result
-                .contains("divergence at Omega = 10.0000000"),
+            s.rows[0].result.contains("divergence at Omega = 10"),
             "{}",
             s.rows[0].result
         );

@@ -79,15 +79,20 @@ pub mod defaults {
 #[serde(deny_unknown_fields)]
 pub struct SimulateOptions {
     /// End time (s); after the start time.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub t_end: f64,
     /// Start time (s).
     #[serde(default)]
-    #[arg(long, default_value = "0")]
+    #[arg(long, default_value = "0", allow_negative_numbers = true)]
     pub t_start: f64,
     /// Integrator (radau5 for stiff systems).
     #[serde(default, rename = "integrator")]
-    #[arg(long = "integrator", value_enum, default_value = "dop853")]
+    #[arg(
+        id = "integrator",
+        long = "integrator",
+        value_enum,
+        default_value = "dop853"
+    )]
     pub method: OdeMethod,
     /// Relative tolerance per step.
     #[serde(default = "defaults::rtol")]
@@ -325,7 +330,26 @@ impl Simulation {
         for (name, v) in self.state_names.iter().zip(&self.x_final) {
             state.insert(name.clone(), serde_json::json!(v));
         }
-        serde_json::json!({"t": self.t_final, "state": state})
+        let units: serde_json::Map<String, serde_json::Value> = self
+            .state_names
+            .iter()
+            .zip(&self.state_units)
+            .map(|(n, u)| (n.clone(), serde_json::json!(u)))
+            .collect();
+        serde_json::json!({"t": self.t_final, "state": state, "units": units})
+    }
+
+    /// [`Simulation::final_json`] with the whole history: `"history": {"t": [...], NAME: [...]}`
+    /// at the output times.
+    pub fn history_json(&self) -> serde_json::Value {
+        let mut j = self.final_json();
+        let mut h = serde_json::Map::new();
+        h.insert("t".into(), serde_json::json!(self.t));
+        for (i, name) in self.state_names.iter().enumerate() {
+            h.insert(name.clone(), serde_json::json!(self.series(i)));
+        }
+        j["history"] = serde_json::Value::Object(h);
+        j
     }
 
     /// Write `STEM.csv`, `STEM.png` and `STEM.svg` (coordinates, speeds and constraint forces

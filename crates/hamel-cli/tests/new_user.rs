@@ -1,0 +1,200 @@
+//! What a new user hit (issue "silent unit errors, aborts on big counts, missed boundaries,
+//! lost results"), run as the binary: each of these failed or misled before.
+
+use std::process::Command;
+
+fn hamel(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hamel"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.success(),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("hamel-new-user-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A negative or zero mass is refused with the reason, not reported as "divergence".
+#[test]
+fn impossible_masses_are_refused() {
+    for m in ["-50", "0"] {
+        let (ok, _, err) = hamel(&[
+            "modes",
+            "sprung-pendulum",
+            "--initial",
+            "r=1",
+            "--initial",
+            "theta=-1.5",
+            "--set",
+            &format!("m={m}"),
+        ]);
+        assert!(!ok, "m = {m} accepted");
+        assert!(
+            err.contains("not positive definite") || err.contains("singular mass matrix"),
+            "m = {m}: {err}"
+        );
+    }
+    let (ok, _, err) = hamel(&[
+        "simulate",
+        "sprung-pendulum",
+        "--t-end",
+        "1",
+        "--initial",
+        "r=1",
+        "--set",
+        "m=-50",
+        "--json",
+    ]);
+    assert!(!ok);
+    assert!(err.contains("not positive definite"), "{err}");
+}
+
+/// A backwards end time is refused clearly, not a "step size underflow".
+#[test]
+fn an_end_time_before_the_start_is_refused() {
+    let (ok, _, err) = hamel(&[
+        "simulate",
+        "sprung-pendulum",
+        "--t-end",
+        "-1",
+        "--initial",
+        "r=1",
+        "--json",
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("t_end") && err.contains("after the start time"),
+        "{err}"
+    );
+    assert!(!err.contains("underflow"), "{err}");
+}
+
+/// `--no-equilibrium` at a state that is not an equilibrium warns.
+#[test]
+fn modes_away_from_equilibrium_warn() {
+    let (ok, _, err) = hamel(&[
+        "modes",
+        "sprung-pendulum",
+        "--initial",
+        "r=1.3",
+        "--initial",
+        "theta=-1.5",
+        "--no-equilibrium",
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("warning") && err.contains("not an equilibrium"),
+        "{err}"
+    );
+    // at the equilibrium it is quiet
+    let (ok, _, err) = hamel(&[
+        "modes",
+        "sprung-pendulum",
+        "--initial",
+        "r=1",
+        "--initial",
+        "theta=-1.5",
+    ]);
+    assert!(ok, "{err}");
+    assert!(!err.contains("warning"), "{err}");
+}
+
+/// Modes of time-dependent equations: the advice names the parameter that removes the time
+/// dependence (gravity on the spun pendulum) and says the state matrix does not change.
+#[test]
+fn time_dependence_advice_names_the_parameter() {
+    let (ok, _, err) = hamel(&[
+        "modes",
+        "sprung-pendulum",
+        "--prescribe",
+        "theta=Omega*t",
+        "--set",
+        "Omega=1",
+        "--initial",
+        "r=1",
+    ]);
+    assert!(!ok);
+    assert!(err.contains("`g` to 0"), "{err}");
+    assert!(err.contains("only in forcing terms"), "{err}");
+    assert!(err.contains("floquet"), "{err}");
+}
+
+/// `--vary NAME=LO:HI` works for sweeps (51 points) and `NAME=LO:HI:N` for boundaries (N
+/// samples); `boundary --out` writes its JSON; the sweep CSV header carries the unit.
+#[test]
+fn vary_takes_both_forms_everywhere() {
+    let d = tmp("vary");
+    let out = d.join("sweep");
+    let (ok, _, err) = hamel(&[
+        "sweep",
+        "modes",
+        "sprung-pendulum",
+        "--initial",
+        "r=1",
+        "--initial",
+        "theta=-1.5",
+        "--vary",
+        "k=50:150",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(ok, "{err}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let header = csv.lines().find(|l| !l.starts_with('#')).unwrap();
+    assert!(header.starts_with("k [N/m]"), "{header}");
+    assert_eq!(csv.lines().filter(|l| !l.starts_with('#')).count(), 52);
+    let bout = d.join("boundary");
+    let (ok, stdout, err) = hamel(&[
+        "boundary",
+        "modes",
+        "sprung-pendulum",
+        "--prescribe",
+        "theta=Omega*t",
+        "--set",
+        "g=0",
+        "--initial",
+        "r=1",
+        "--vary",
+        "Omega=0:20:41",
+        "--json",
+        "--out",
+        bout.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    assert_eq!(v["samples"], 41);
+    assert_eq!(v["crossings"][0]["kind"], "divergence");
+    assert!(bout.join("boundary.json").exists());
+}
+
+/// `simulate --json --history` gives the whole history, with the states' units.
+#[test]
+fn simulate_json_offers_the_history() {
+    let (ok, out, err) = hamel(&[
+        "simulate",
+        "sprung-pendulum",
+        "--t-end",
+        "1",
+        "--samples",
+        "11",
+        "--initial",
+        "r=1.1",
+        "--json",
+        "--history",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["history"]["t"].as_array().unwrap().len(), 11);
+    assert_eq!(v["history"]["r"].as_array().unwrap().len(), 11);
+    assert_eq!(v["units"]["r"], "m");
+    assert_eq!(v["history"]["r"][0], 1.1);
+}
