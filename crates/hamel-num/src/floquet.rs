@@ -21,9 +21,9 @@
 // Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
 
 use crate::dynamics::{Dynamics, Jacobian, Periodic};
+use crate::linalg::{lu_determinant, lu_factor_in_place, lu_solve_factored};
 use crate::ode::dop853::Dop853Stepper;
 use crate::ode::driver::{integrate, Attempt, OdeRhs, Stepper};
-use crate::ode::lu::{lu_factor, lu_solve};
 use crate::ode::{OdeError, OdeOptions, OdeStats, Output};
 use faer::c64;
 use thiserror::Error;
@@ -557,11 +557,11 @@ fn floquet_impl<D: Dynamics + ?Sized, J: JacSource<D>>(
             a[i * n + i] -= 1.0;
         }
         let mut piv = vec![0usize; n];
-        if !lu_factor(&mut a, n, &mut piv) {
+        if lu_factor_in_place(&mut a, n, &mut piv, 0.0).is_err() {
             return Err(FloquetError::ShootingSingular);
         }
         let mut dx: Vec<f64> = res.iter().map(|v| -v).collect();
-        lu_solve(&a, n, &piv, &mut dx);
+        lu_solve_factored(&a, n, &piv, &mut dx);
         for i in 0..n {
             x0[i] += dx[i];
         }
@@ -614,17 +614,10 @@ fn determinant(m: &[f64], n: usize) -> f64 {
         _ => {
             let mut a = m.to_vec();
             let mut piv = vec![0usize; n];
-            if !lu_factor(&mut a, n, &mut piv) {
+            if lu_factor_in_place(&mut a, n, &mut piv, 0.0).is_err() {
                 return 0.0;
             }
-            let mut d = 1.0;
-            for k in 0..n {
-                d *= a[k * n + k];
-                if piv[k] != k {
-                    d = -d;
-                }
-            }
-            d
+            lu_determinant(&a, n, &piv)
         }
     }
 }

@@ -2,7 +2,9 @@
 //! allocation-free kernels for the hot paths of sweeps.
 //!
 //! * [`Lu`] — LU factorisation with partial (row) pivoting of a small dense matrix, row-major,
-//!   reporting the column of a zero pivot (so Newton can name the offending state).
+//!   reporting the column of a zero pivot (so Newton can name the offending state); its kernel
+//!   [`lu_factor_in_place`] / [`lu_solve_factored`] works on caller-owned arrays (the one LU of
+//!   hamel-num, also used by Radau5 and the shooting Newton).
 //! * [`eigen`] / [`eigenvalues`] — general real non-symmetric eigenvalues and right
 //!   eigenvectors through faer's `evd_real` with an explicit [`Par`] (use `Par::Seq` inside
 //!   rayon loops so faer does not spawn nested parallel work).
@@ -80,12 +82,114 @@ fn check_finite(a: &[f64], n: usize) -> Result<(), LinalgError> {
     Ok(())
 }
 
-/// LU factorisation `P A = L U` with partial pivoting, stored in place (row-major).
+/// Factor the row-major `n × n` matrix `a` in place as `P A = L U` (partial row pivoting,
+/// Doolittle: unit lower `L` below the diagonal, `U` on and above it). The one LU kernel of
+/// hamel-num: [`Lu`] wraps it, the implicit integrator and the shooting Newton call it on
+/// their own work arrays (no allocation).
+///
+/// `piv[k]` is the row swapped with row `k` at step `k` (LAPACK `ipiv` convention, 0-based).
+/// A pivot with `|u_kk| <= singular_tol` (or exactly zero) is reported as
+/// [`LinalgError::Singular`]; a non-finite pivot as [`LinalgError::NonFinite`]. On error the
+/// contents of `a` are unspecified.
+#[track_caller]
+pub fn lu_factor_in_place(
+    a: &mut [f64],
+    n: usize,
+    piv: &mut [usize],
+    singular_tol: f64,
+) -> Result<(), LinalgError> {
+    assert!(
+        a.len() >= n * n && piv.len() >= n,
+        "lu_factor_in_place: array lengths"
+    );
+    for k in 0..n {
+        let (mut p, mut big) = (k, a[k * n + k].abs());
+        for i in k + 1..n {
+            let v = a[i * n + k].abs();
+            if v > big {
+                big = v;
+                p = i;
+            }
+        }
+        piv[k] = p;
+        if big.is_nan() || big.is_infinite() {
+            return Err(LinalgError::NonFinite {
+                row: p,
+                col: k,
+                value: a[p * n + k],
+            });
+        }
+        if big <= singular_tol || big == 0.0 {
+            return Err(LinalgError::Singular {
+                column: k,
+                pivot: big,
+                scale: singular_tol,
+            });
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        let d = a[k * n + k];
+        for i in k + 1..n {
+            let l = a[i * n + k] / d;
+            a[i * n + k] = l;
+            if l != 0.0 {
+                for j in k + 1..n {
+                    a[i * n + j] -= l * a[k * n + j];
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solve `A x = b` in place (`b` becomes `x`) with factors from [`lu_factor_in_place`].
+#[track_caller]
+pub fn lu_solve_factored(lu: &[f64], n: usize, piv: &[usize], b: &mut [f64]) {
+    assert!(
+        lu.len() >= n * n && piv.len() >= n && b.len() >= n,
+        "lu_solve_factored: array lengths"
+    );
+    for (k, &p) in piv[..n].iter().enumerate() {
+        b.swap(k, p);
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for j in 0..i {
+            s -= lu[i * n + j] * b[j];
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in i + 1..n {
+            s -= lu[i * n + j] * b[j];
+        }
+        b[i] = s / lu[i * n + i];
+    }
+}
+
+/// Determinant from factors of [`lu_factor_in_place`]: `det A = ±∏ u_kk`.
+pub fn lu_determinant(lu: &[f64], n: usize, piv: &[usize]) -> f64 {
+    let mut d = 1.0;
+    for (k, &p) in piv[..n].iter().enumerate() {
+        d *= lu[k * n + k];
+        if p != k {
+            d = -d;
+        }
+    }
+    d
+}
+
+/// LU factorisation `P A = L U` with partial pivoting, stored in place (row-major): an owned
+/// workspace around [`lu_factor_in_place`] / [`lu_solve_factored`].
 #[derive(Clone, Debug)]
 pub struct Lu {
     n: usize,
     lu: Vec<f64>,
-    perm: Vec<usize>,
+    piv: Vec<usize>,
 }
 
 impl Lu {
@@ -94,91 +198,41 @@ impl Lu {
         Self {
             n,
             lu: vec![0.0; n * n],
-            perm: (0..n).collect(),
+            piv: (0..n).collect(),
         }
     }
 
     /// Factor the row-major `n × n` matrix `a`. A pivot with
-    /// `|u_kk| <= n · ε · max|a_ij|` is reported as [`LinalgError::Singular`].
+    /// `|u_kk| <= n · ε · max|a_ij|` is reported as [`LinalgError::Singular`] (its `scale` is
+    /// `max|a_ij|`); a NaN or infinite entry as [`LinalgError::NonFinite`].
     #[track_caller]
     pub fn factor(&mut self, a: &[f64]) -> Result<(), LinalgError> {
         let n = self.n;
         assert_eq!(a.len(), n * n, "Lu::factor: matrix length");
         check_finite(a, n)?;
         self.lu.copy_from_slice(a);
-        for (i, p) in self.perm.iter_mut().enumerate() {
-            *p = i;
-        }
         let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let tol = (n as f64) * f64::EPSILON * scale;
-        let lu = &mut self.lu;
-        for k in 0..n {
-            let (mut piv, mut big) = (k, lu[k * n + k].abs());
-            for i in k + 1..n {
-                let v = lu[i * n + k].abs();
-                if v > big {
-                    big = v;
-                    piv = i;
-                }
-            }
-            if big <= tol || big == 0.0 {
-                return Err(LinalgError::Singular {
-                    column: k,
-                    pivot: big,
-                    scale,
-                });
-            }
-            if piv != k {
-                for j in 0..n {
-                    lu.swap(k * n + j, piv * n + j);
-                }
-                self.perm.swap(k, piv);
-            }
-            let d = lu[k * n + k];
-            for i in k + 1..n {
-                let l = lu[i * n + k] / d;
-                lu[i * n + k] = l;
-                if l != 0.0 {
-                    for j in k + 1..n {
-                        lu[i * n + j] -= l * lu[k * n + j];
-                    }
-                }
-            }
-        }
-        Ok(())
+        lu_factor_in_place(&mut self.lu, n, &mut self.piv, tol).map_err(|e| match e {
+            LinalgError::Singular { column, pivot, .. } => LinalgError::Singular {
+                column,
+                pivot,
+                scale,
+            },
+            other => other,
+        })
     }
 
     /// Solve `A x = b` in place (`b` becomes `x`) with the last successful factorisation.
     #[track_caller]
     pub fn solve_in_place(&self, b: &mut [f64]) {
-        let n = self.n;
-        assert_eq!(b.len(), n, "Lu::solve_in_place: rhs length");
-        // apply the row permutation: y = P b
-        let mut tmp = [0.0f64; 32];
-        if n <= 32 {
-            for i in 0..n {
-                tmp[i] = b[self.perm[i]];
-            }
-            b.copy_from_slice(&tmp[..n]);
-        } else {
-            let y: Vec<f64> = (0..n).map(|i| b[self.perm[i]]).collect();
-            b.copy_from_slice(&y);
-        }
-        let lu = &self.lu;
-        for i in 0..n {
-            let mut s = b[i];
-            for j in 0..i {
-                s -= lu[i * n + j] * b[j];
-            }
-            b[i] = s;
-        }
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            for j in i + 1..n {
-                s -= lu[i * n + j] * b[j];
-            }
-            b[i] = s / lu[i * n + i];
-        }
+        assert_eq!(b.len(), self.n, "Lu::solve_in_place: rhs length");
+        lu_solve_factored(&self.lu, self.n, &self.piv, b);
+    }
+
+    /// Determinant of the last successfully factored matrix.
+    pub fn determinant(&self) -> f64 {
+        lu_determinant(&self.lu, self.n, &self.piv)
     }
 }
 

@@ -4,7 +4,10 @@
 #![allow(clippy::needless_range_loop)]
 
 use faer::{c64, Par};
-use hamel_num::linalg::{eigen, eigenvalues, solve, HessenbergQr, LinalgError, Lu};
+use hamel_num::linalg::{
+    eigen, eigenvalues, lu_determinant, lu_factor_in_place, lu_solve_factored, solve, HessenbergQr,
+    LinalgError, Lu,
+};
 use hamel_num::track::max_weight_assignment;
 use proptest::prelude::*;
 
@@ -33,6 +36,39 @@ fn lu_solves_and_reports_singular_column() {
     assert!(matches!(
         Lu::with_size(2).factor(&nan),
         Err(LinalgError::NonFinite { row: 0, col: 1, .. })
+    ));
+}
+
+/// The in-place kernel (used by Radau5 on its own arrays): a zero leading pivot forces a row
+/// swap; the determinant by hand is 0·(2−(−1)) − 2·(2−4) + 1·(−1−4) = −1.
+#[test]
+fn lu_kernel_pivots_solves_and_gives_the_determinant() {
+    let a0 = [0.0, 2.0, 1.0, 1.0, 1.0, 1.0, 4.0, -1.0, 2.0];
+    let x = [1.0, 2.0, 3.0];
+    let mut b: Vec<f64> = (0..3)
+        .map(|i| (0..3).map(|j| a0[i * 3 + j] * x[j]).sum())
+        .collect();
+    let mut a = a0;
+    let mut piv = [0usize; 3];
+    lu_factor_in_place(&mut a, 3, &mut piv, 0.0).unwrap();
+    assert!((lu_determinant(&a, 3, &piv) - -1.0).abs() < 1e-14);
+    lu_solve_factored(&a, 3, &piv, &mut b);
+    for i in 0..3 {
+        assert!((b[i] - x[i]).abs() < 1e-14, "{b:?}");
+    }
+    let mut lu = Lu::with_size(3);
+    lu.factor(&a0).unwrap();
+    assert!((lu.determinant() - -1.0).abs() < 1e-14);
+    // exactly singular: only the zero pivot fails with tolerance 0
+    let mut s = [1.0, 2.0, 2.0, 4.0];
+    assert!(matches!(
+        lu_factor_in_place(&mut s, 2, &mut piv, 0.0),
+        Err(LinalgError::Singular { column: 1, .. })
+    ));
+    let mut inf = [f64::INFINITY, 1.0, 1.0, 1.0];
+    assert!(matches!(
+        lu_factor_in_place(&mut inf, 2, &mut piv, 0.0),
+        Err(LinalgError::NonFinite { row: 0, col: 0, .. })
     ));
 }
 

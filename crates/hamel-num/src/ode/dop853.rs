@@ -6,9 +6,8 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 // Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
 
-use super::driver::{error_norm, integrate, Attempt, OdeRhs, Stepper, SysRhs, SysRhsJac};
-use super::{validate, Event, Integrator, OdeError, OdeOptions, OdeStats, Output, Solution};
-use crate::dynamics::{Dynamics, Jacobian};
+use super::driver::{error_norm, Attempt, Method, OdeRhs, Stepper};
+use super::{OdeError, OdeOptions, OdeStats};
 
 /// Explicit adaptive Runge–Kutta method of order 8 (DOP853), with 7th-order dense output.
 ///
@@ -603,54 +602,13 @@ impl Stepper for Dop853Stepper {
     }
 }
 
-impl Integrator for Dop853 {
-    fn name(&self) -> &'static str {
-        "DOP853"
+impl Method for Dop853 {
+    type Stepper = Dop853Stepper;
+    const NAME: &'static str = "DOP853";
+    fn options(&self) -> &OdeOptions {
+        &self.options
     }
-
-    fn solve<D: Dynamics + ?Sized>(
-        &self,
-        sys: &D,
-        p: &[f64],
-        t_span: (f64, f64),
-        x0: &[f64],
-        output: Output<'_>,
-        events: &[Event<'_>],
-    ) -> Result<Solution, OdeError> {
-        validate(sys, p, t_span, x0, &self.options)?;
-        let mut st = Dop853Stepper::new(sys.nstates());
-        integrate(
-            &mut st,
-            &mut SysRhs::new(sys, p),
-            t_span,
-            x0,
-            output,
-            events,
-            &self.options,
-            0,
-        )
-    }
-
-    fn solve_with_jacobian<D: Jacobian + ?Sized>(
-        &self,
-        sys: &D,
-        p: &[f64],
-        t_span: (f64, f64),
-        x0: &[f64],
-        output: Output<'_>,
-        events: &[Event<'_>],
-    ) -> Result<Solution, OdeError> {
-        validate(sys, p, t_span, x0, &self.options)?;
-        let mut st = Dop853Stepper::new(sys.nstates());
-        integrate(
-            &mut st,
-            &mut SysRhsJac(SysRhs::new(sys, p)),
-            t_span,
-            x0,
-            output,
-            events,
-            &self.options,
-            0,
-        )
+    fn stepper(&self, n: usize) -> Dop853Stepper {
+        Dop853Stepper::new(n)
     }
 }

@@ -4,7 +4,10 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 // Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
 
-use super::{Crossing, Event, EventHit, OdeError, OdeOptions, OdeStats, Output, Solution};
+use super::{
+    validate, Crossing, Event, EventHit, Integrator, OdeError, OdeOptions, OdeStats, Output,
+    Solution,
+};
 use crate::dynamics::{Dynamics, Jacobian};
 
 /// Right-hand side as the integrators see it: parameters bound, evaluations counted,
@@ -125,6 +128,76 @@ impl<D: Jacobian + ?Sized> OdeRhs for SysRhsJac<'_, D> {
     }
     fn state_name(&self, i: usize) -> String {
         self.0.state_name(i)
+    }
+}
+
+/// An integration method as the driver runs it: its name, options and a fresh stepper.
+/// Every type implementing it is an [`Integrator`] through the one blanket impl below.
+pub(crate) trait Method {
+    /// The stepper (work arrays and formulas of one step).
+    type Stepper: Stepper;
+    /// Short method name (`"DOP853"`, …).
+    const NAME: &'static str;
+    /// Tolerances and limits.
+    fn options(&self) -> &OdeOptions;
+    /// A stepper for `n` states (allocated once per integration).
+    fn stepper(&self, n: usize) -> Self::Stepper;
+    /// Number of equal steps of a fixed-step method (ignored by adaptive ones); an error when
+    /// the method's settings cannot run.
+    fn fixed_steps(&self) -> Result<usize, OdeError> {
+        Ok(0)
+    }
+}
+
+impl<M: Method> Integrator for M {
+    fn name(&self) -> &'static str {
+        M::NAME
+    }
+
+    fn solve<D: Dynamics + ?Sized>(
+        &self,
+        sys: &D,
+        p: &[f64],
+        t_span: (f64, f64),
+        x0: &[f64],
+        output: Output<'_>,
+        events: &[Event<'_>],
+    ) -> Result<Solution, OdeError> {
+        validate(sys, p, t_span, x0, self.options())?;
+        let steps = self.fixed_steps()?;
+        integrate(
+            &mut self.stepper(sys.nstates()),
+            &mut SysRhs::new(sys, p),
+            t_span,
+            x0,
+            output,
+            events,
+            self.options(),
+            steps,
+        )
+    }
+
+    fn solve_with_jacobian<D: Jacobian + ?Sized>(
+        &self,
+        sys: &D,
+        p: &[f64],
+        t_span: (f64, f64),
+        x0: &[f64],
+        output: Output<'_>,
+        events: &[Event<'_>],
+    ) -> Result<Solution, OdeError> {
+        validate(sys, p, t_span, x0, self.options())?;
+        let steps = self.fixed_steps()?;
+        integrate(
+            &mut self.stepper(sys.nstates()),
+            &mut SysRhsJac(SysRhs::new(sys, p)),
+            t_span,
+            x0,
+            output,
+            events,
+            self.options(),
+            steps,
+        )
     }
 }
 

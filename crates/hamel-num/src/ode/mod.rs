@@ -25,7 +25,6 @@
 pub(crate) mod dop853;
 mod dopri5;
 pub(crate) mod driver;
-pub(crate) mod lu;
 mod radau5;
 mod rk4;
 

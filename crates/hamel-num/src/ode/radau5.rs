@@ -9,10 +9,9 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 // Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
 
-use super::driver::{integrate, Attempt, OdeRhs, Stepper, SysRhs, SysRhsJac};
-use super::lu::{lu_factor, lu_solve};
-use super::{validate, Event, Integrator, OdeError, OdeOptions, OdeStats, Output, Solution};
-use crate::dynamics::{Dynamics, Jacobian};
+use super::driver::{Attempt, Method, OdeRhs, Stepper};
+use super::{OdeError, OdeOptions, OdeStats};
+use crate::linalg::{lu_factor_in_place, lu_solve_factored};
 
 /// Implicit adaptive Radau IIA method of order 5 for stiff systems.
 ///
@@ -203,8 +202,9 @@ impl Stepper for Radau5Stepper {
                 }
             }
             stats.lu_decompositions += 2;
-            if !lu_factor(&mut self.big, m, &mut self.piv_big)
-                || !lu_factor(&mut self.small, n, &mut self.piv_small)
+            // Only an exactly zero or non-finite pivot fails (a smaller step is then tried).
+            if lu_factor_in_place(&mut self.big, m, &mut self.piv_big, 0.0).is_err()
+                || lu_factor_in_place(&mut self.small, n, &mut self.piv_small, 0.0).is_err()
             {
                 self.lu_h = f64::NAN;
                 return Ok(Attempt::Failed);
@@ -248,7 +248,7 @@ impl Stepper for Radau5Stepper {
                     self.dz[i * n + r] = -self.z[i * n + r] + h * acc;
                 }
             }
-            lu_solve(&self.big, m, &self.piv_big, &mut self.dz);
+            lu_solve_factored(&self.big, m, &self.piv_big, &mut self.dz);
             for (zi, di) in self.z.iter_mut().zip(&self.dz) {
                 *zi += di;
             }
@@ -284,7 +284,7 @@ impl Stepper for Radau5Stepper {
         for r in 0..n {
             self.v[r] = f[r] + ze(r, &self.z);
         }
-        lu_solve(&self.small, n, &self.piv_small, &mut self.v);
+        lu_solve_factored(&self.small, n, &self.piv_small, &mut self.v);
         self.v.iter_mut().for_each(|e| *e *= h / self.mu);
         let sc = |r: usize| opts.atol + opts.rtol * x[r].abs().max(x_new[r].abs());
         let mut err = Self::scaled_norm(&self.v, sc, n);
@@ -296,7 +296,7 @@ impl Stepper for Radau5Stepper {
             for r in 0..n {
                 self.v[r] = self.fw[r] + ze(r, &self.z);
             }
-            lu_solve(&self.small, n, &self.piv_small, &mut self.v);
+            lu_solve_factored(&self.small, n, &self.piv_small, &mut self.v);
             self.v.iter_mut().for_each(|e| *e *= h / self.mu);
             err = Self::scaled_norm(&self.v, sc, n);
         }
@@ -366,54 +366,13 @@ impl Stepper for Radau5Stepper {
     }
 }
 
-impl Integrator for Radau5 {
-    fn name(&self) -> &'static str {
-        "Radau5"
+impl Method for Radau5 {
+    type Stepper = Radau5Stepper;
+    const NAME: &'static str = "Radau5";
+    fn options(&self) -> &OdeOptions {
+        &self.options
     }
-
-    fn solve<D: Dynamics + ?Sized>(
-        &self,
-        sys: &D,
-        p: &[f64],
-        t_span: (f64, f64),
-        x0: &[f64],
-        output: Output<'_>,
-        events: &[Event<'_>],
-    ) -> Result<Solution, OdeError> {
-        validate(sys, p, t_span, x0, &self.options)?;
-        let mut st = Radau5Stepper::new(sys.nstates());
-        integrate(
-            &mut st,
-            &mut SysRhs::new(sys, p),
-            t_span,
-            x0,
-            output,
-            events,
-            &self.options,
-            0,
-        )
-    }
-
-    fn solve_with_jacobian<D: Jacobian + ?Sized>(
-        &self,
-        sys: &D,
-        p: &[f64],
-        t_span: (f64, f64),
-        x0: &[f64],
-        output: Output<'_>,
-        events: &[Event<'_>],
-    ) -> Result<Solution, OdeError> {
-        validate(sys, p, t_span, x0, &self.options)?;
-        let mut st = Radau5Stepper::new(sys.nstates());
-        integrate(
-            &mut st,
-            &mut SysRhsJac(SysRhs::new(sys, p)),
-            t_span,
-            x0,
-            output,
-            events,
-            &self.options,
-            0,
-        )
+    fn stepper(&self, n: usize) -> Radau5Stepper {
+        Radau5Stepper::new(n)
     }
 }

@@ -3,9 +3,8 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 // Index loops mirror the formulas; negated comparisons (`!(x > 0.0)`) deliberately reject NaN.
 
-use super::driver::{integrate, Attempt, OdeRhs, Stepper, SysRhs};
-use super::{validate, Event, Integrator, OdeError, OdeOptions, OdeStats, Output, Solution};
-use crate::dynamics::Dynamics;
+use super::driver::{Attempt, Method, OdeRhs, Stepper};
+use super::{OdeError, OdeOptions, OdeStats};
 
 /// Classical 4th-order Runge–Kutta with `steps` equal steps over the interval.
 ///
@@ -126,36 +125,21 @@ impl Stepper for Rk4Stepper {
     }
 }
 
-impl Integrator for Rk4 {
-    fn name(&self) -> &'static str {
-        "RK4"
+impl Method for Rk4 {
+    type Stepper = Rk4Stepper;
+    const NAME: &'static str = "RK4";
+    fn options(&self) -> &OdeOptions {
+        &self.options
     }
-
-    fn solve<D: Dynamics + ?Sized>(
-        &self,
-        sys: &D,
-        p: &[f64],
-        t_span: (f64, f64),
-        x0: &[f64],
-        output: Output<'_>,
-        events: &[Event<'_>],
-    ) -> Result<Solution, OdeError> {
-        validate(sys, p, t_span, x0, &self.options)?;
+    fn stepper(&self, n: usize) -> Rk4Stepper {
+        Rk4Stepper::new(n)
+    }
+    fn fixed_steps(&self) -> Result<usize, OdeError> {
         if self.steps == 0 {
             return Err(OdeError::InvalidInput {
                 what: "RK4 needs at least one step".into(),
             });
         }
-        let mut st = Rk4Stepper::new(sys.nstates());
-        integrate(
-            &mut st,
-            &mut SysRhs::new(sys, p),
-            t_span,
-            x0,
-            output,
-            events,
-            &self.options,
-            self.steps,
-        )
+        Ok(self.steps)
     }
 }
