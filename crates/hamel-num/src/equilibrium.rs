@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 /// | setting | type | default | meaning |
 /// |---|---|---|---|
 /// | `residual_tolerance` | `f64` | `1e-10` | converged when `max_i |f_i| ≤ residual_tolerance` (units of `x'`) … |
-/// | `step_tolerance` | `f64` | `1e-12` | … or when the full Newton step satisfies `|δ_j| ≤ step_tolerance · max(|x_j|, 1)` for all `j` and the residual is below `1e3 · residual_tolerance` |
+/// | `step_tolerance` | `f64` | `1e-12` | … or when the full Newton step satisfies `|δ_j| ≤ step_tolerance · max(|x_j|, 1)` for all `j` and the residual is below `1e3 · residual_tolerance`, or below `residual_tolerance` relative to its scale `s_i = Σ_j |J_ij| max(|x_j|, 1)` (so a badly scaled `f`, such as `exp(1000 x) − e⁵⁰⁰`, whose round-off exceeds any absolute tolerance, converges) |
 /// | `max_iterations` | `usize` | `50` | Newton iterations before [`EquilibriumError::NoConvergence`] |
 /// | `min_step_fraction` | `f64` | `1e-6` | smallest line-search step fraction before giving up |
 /// | `relative_step` | `f64` | `ε^(1/3)` | finite-difference step (relative) for the Jacobian in [`equilibrium`] |
@@ -207,7 +207,14 @@ where
             .iter()
             .zip(&x)
             .all(|(d, xv)| d.abs() <= opts.step_tolerance * xv.abs().max(1.0));
-        if small_step && res <= 1e3 * opts.residual_tolerance {
+        // residual small relative to the size of its terms as the Jacobian sees them
+        let relative_met = (0..n).all(|i| {
+            let s: f64 = (0..n)
+                .map(|j| a[i * n + j].abs() * x[j].abs().max(1.0))
+                .sum();
+            f[i].abs() <= opts.residual_tolerance * s
+        });
+        if small_step && (res <= 1e3 * opts.residual_tolerance || relative_met) {
             return Ok(Equilibrium {
                 x,
                 state_names: names.clone(),

@@ -18,6 +18,7 @@ pub mod random;
 pub mod sweep;
 pub mod test_systems;
 pub mod track;
+pub mod trim;
 
 pub use dynamics::{Dynamics, Jacobian, Periodic};
 pub use random::SplitMix64;

@@ -245,6 +245,58 @@ pub fn solve(a: &[f64], b: &[f64]) -> Result<Vec<f64>, LinalgError> {
     Ok(x)
 }
 
+/// Full singular value decomposition `A = U Σ Vᵀ` of a real `m × n` matrix.
+#[derive(Clone, Debug)]
+pub struct Svd {
+    /// Rows of `A`.
+    pub m: usize,
+    /// Columns of `A`.
+    pub n: usize,
+    /// Left singular vectors, `m × m` row-major: column `k` is `u_k`.
+    pub u: Vec<f64>,
+    /// Singular values, `min(m, n)` of them, non-negative and non-increasing.
+    pub s: Vec<f64>,
+    /// Right singular vectors, `n × n` row-major: column `k` is `v_k`.
+    pub v: Vec<f64>,
+}
+
+/// Full SVD of the row-major `m × n` matrix `a` (faer's `Mat::svd`).
+pub fn svd(a: &[f64], m: usize, n: usize) -> Result<Svd, LinalgError> {
+    assert_eq!(a.len(), m * n, "svd: matrix length");
+    for (k, &v) in a.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(LinalgError::NonFinite {
+                row: k / n.max(1),
+                col: k % n.max(1),
+                value: v,
+            });
+        }
+    }
+    if m == 0 || n == 0 {
+        let eye = |k: usize| -> Vec<f64> {
+            (0..k * k)
+                .map(|i| if i / k == i % k { 1.0 } else { 0.0 })
+                .collect()
+        };
+        return Ok(Svd {
+            m,
+            n,
+            u: eye(m),
+            s: vec![],
+            v: eye(n),
+        });
+    }
+    let amat = faer::MatRef::from_row_major_slice(a, m, n);
+    let d = amat
+        .svd()
+        .map_err(|_| LinalgError::EigenNoConvergence { n: m.max(n) })?;
+    let (um, vm, sd) = (d.U(), d.V(), d.S().column_vector());
+    let u = (0..m * m).map(|k| um[(k / m, k % m)]).collect();
+    let v = (0..n * n).map(|k| vm[(k / n, k % n)]).collect();
+    let s = (0..m.min(n)).map(|k| sd[k]).collect();
+    Ok(Svd { m, n, u, s, v })
+}
+
 /// Eigen-decomposition of a real square matrix.
 #[derive(Clone, Debug)]
 pub struct Eigen {

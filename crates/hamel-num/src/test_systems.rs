@@ -14,6 +14,7 @@
 //! | [`ForcedDuffing`] | y, y' | δ, α, β, γ, ω | period 2π/ω; tr J = -δ; for β = 0 a closed-form periodic orbit |
 //! | [`Blowup`] | x | — | x' = x², x = x₀ / (1 - x₀ t) blows up at t = 1/x₀ |
 //! | [`VanDerPol`] | y, y' | μ (-) | relaxation period ≈ (3 - 2 ln 2) μ + 7.014 μ^(-1/3) for large μ |
+//! | [`PointMassAircraft`] | V, γ, q, θ | mass, aero and control (T, δe) | closed-form trim at given V, γ |
 
 use crate::dynamics::{Dynamics, Jacobian, Periodic};
 
@@ -354,6 +355,73 @@ impl Jacobian for VanDerPol {
             -2.0 * mu * x[0] * x[1] - 1.0,
             mu * (1.0 - x[0] * x[0]),
         ]);
+    }
+}
+
+/// Longitudinal rigid aircraft with thrust along the flight path (a textbook reduction, e.g.
+/// Stevens & Lewis, *Aircraft Control and Simulation*, §2.5, with the thrust angle zero):
+///
+/// `V' = (T − D)/m − g sin γ`, `γ' = L/(m V) − g cos γ / V`, `q' = M / I_y`, `θ' = q`,
+/// with `α = θ − γ`, `q̄ = ½ ρ V²`, `L = q̄ S (C_L0 + C_Lα α)`, `D = q̄ S (C_D0 + k C_L²)`,
+/// `M = q̄ S c (C_m0 + C_mα α + C_mδ δe + C_mq q c / (2V))`.
+///
+/// States `[V (m/s), γ (rad), q (rad/s), θ (rad)]`; parameters (SI) in the order of
+/// [`PointMassAircraft::PARAMS`]; [`PointMassAircraft::trim`] is the closed-form trim.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PointMassAircraft;
+
+impl PointMassAircraft {
+    /// Parameter names, in order.
+    pub const PARAMS: [&'static str; 16] = [
+        "m", "g", "rho", "S", "c", "Iy", "CL0", "CLa", "CD0", "k", "Cm0", "Cma", "Cmd", "Cmq", "T",
+        "de",
+    ];
+    /// A light aircraft: 1000 kg, 16 m², c = 1.5 m (T = 2000 N, δe = 0 as base values).
+    pub fn light_aircraft() -> Vec<f64> {
+        vec![
+            1000.0, 9.81, 1.225, 16.0, 1.5, 1800.0, 0.3, 5.0, 0.03, 0.05, 0.05, -0.8, -1.2, -12.0,
+            2000.0, 0.0,
+        ]
+    }
+    /// Closed-form trim at speed `v` (m/s) and flight-path angle `gamma` (rad), `q = 0`:
+    /// returns `(theta, thrust, elevator)` (rad, N, rad).
+    pub fn trim(p: &[f64], v: f64, gamma: f64) -> (f64, f64, f64) {
+        let (m, g, rho, s) = (p[0], p[1], p[2], p[3]);
+        let qs = 0.5 * rho * v * v * s;
+        let cl = m * g * gamma.cos() / qs;
+        let alpha = (cl - p[6]) / p[7];
+        let thrust = qs * (p[8] + p[9] * cl * cl) + m * g * gamma.sin();
+        let de = -(p[10] + p[11] * alpha) / p[12];
+        (alpha + gamma, thrust, de)
+    }
+}
+
+impl Dynamics for PointMassAircraft {
+    fn nstates(&self) -> usize {
+        4
+    }
+    fn nparams(&self) -> usize {
+        16
+    }
+    fn rhs_into(&self, _t: f64, x: &[f64], p: &[f64], dx: &mut [f64]) {
+        let (v, gam, q, th) = (x[0], x[1], x[2], x[3]);
+        let (m, g, rho, s, c, iy) = (p[0], p[1], p[2], p[3], p[4], p[5]);
+        let alpha = th - gam;
+        let qs = 0.5 * rho * v * v * s;
+        let cl = p[6] + p[7] * alpha;
+        let lift = qs * cl;
+        let drag = qs * (p[8] + p[9] * cl * cl);
+        let mom = qs * c * (p[10] + p[11] * alpha + p[12] * p[15] + p[13] * q * c / (2.0 * v));
+        dx[0] = (p[14] - drag) / m - g * gam.sin();
+        dx[1] = lift / (m * v) - g * gam.cos() / v;
+        dx[2] = mom / iy;
+        dx[3] = q;
+    }
+    fn state_names(&self) -> Vec<String> {
+        names(&["V", "gamma", "q", "theta"])
+    }
+    fn param_names(&self) -> Vec<String> {
+        names(&Self::PARAMS)
     }
 }
 

@@ -193,3 +193,25 @@ fn linearize_matches_exact_jacobian_and_input_matrix() {
         other => panic!("{other:?}"),
     }
 }
+
+/// `x' = exp(1000 x) − 3e216`: root x = ln(3e216)/1000 ≈ 0.49846. Neighbouring floats change
+/// `exp(1000 x)` by ~1e-13 relative, so `|f|` cannot fall below ~1e203 and the absolute
+/// tolerance 1e-10 alone never converged (NoConvergence). The residual relative to its scale
+/// |f'|·|x| is met.
+#[test]
+fn badly_scaled_residual_converges_relative_to_its_scale() {
+    struct Steep;
+    impl Dynamics for Steep {
+        fn nstates(&self) -> usize {
+            1
+        }
+        fn rhs_into(&self, _t: f64, x: &[f64], _p: &[f64], dx: &mut [f64]) {
+            dx[0] = (1000.0 * x[0]).exp() - 3e216;
+        }
+    }
+    let eq = equilibrium(&Steep, &[0.499], &[], &EquilibriumOptions::default()).unwrap();
+    let root = 3e216f64.ln() / 1000.0;
+    // converged when the Newton step is below step_tolerance = 1e-12 (times max(|x|, 1))
+    assert!((eq.x[0] - root).abs() < 1e-12, "{} vs {root}", eq.x[0]);
+    assert!(eq.residual > 1e150, "absolute residual {}", eq.residual);
+}
