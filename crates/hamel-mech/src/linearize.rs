@@ -16,9 +16,8 @@
 #![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
 
 use crate::eom::EquationsOfMotion;
-use crate::matrix_util::{subs_all, Partials};
-use crate::model::MechError;
-use hamel_sym::{Context, ExprId, SymbolKind};
+use crate::error::MechError;
+use hamel_sym::{Context, DiffCache, ExprId, SymbolKind};
 
 /// Linearised equations `M δu' + C δu + K δq = 0` about a reference state.
 #[derive(Clone, Debug)]
@@ -56,32 +55,32 @@ pub fn linearize(
             let name = ctx
                 .symbol_id(s)
                 .map(|id| ctx.symbol_name(id).to_string())
-                .unwrap_or_else(|| crate::matrix_util::text(ctx, s));
+                .unwrap_or_else(|| hamel_sym::print::to_text(ctx, s));
             return Err(MechError::Linearize(format!(
                 "`{name}` is not a free coordinate, speed or parameter of the equations"
             )));
         }
     }
     let n = eom.ndof();
-    let mut diff = Partials::new();
+    let mut diff = DiffCache::new();
     let mut roots = Vec::with_capacity(3 * n * n + n);
     for i in 0..n {
         roots.extend(&eom.mass_matrix[i]);
     }
     for i in 0..n {
         for j in 0..n {
-            let d = diff.d(ctx, eom.forcing[i], eom.speeds[j]);
+            let d = diff.diff(ctx, eom.forcing[i], eom.speeds[j]);
             roots.push(ctx.neg(d));
         }
     }
     for i in 0..n {
         for j in 0..n {
-            let d = diff.d(ctx, eom.forcing[i], eom.coordinates[j]);
+            let d = diff.diff(ctx, eom.forcing[i], eom.coordinates[j]);
             roots.push(ctx.neg(d));
         }
     }
     roots.extend(&eom.forcing);
-    let at = subs_all(ctx, &roots, point);
+    let at = ctx.subs_many(&roots, point);
     let at: Vec<ExprId> = at.into_iter().map(|e| ctx.simplify(e)).collect();
     let block = |k: usize| -> Vec<Vec<ExprId>> {
         (0..n)

@@ -1,4 +1,4 @@
-//! Prescribed (rheonomic) motion and the derivation driver.
+//! Prescribed (rheonomic) motion.
 //!
 //! The full equations over every coordinate are derived first; then each prescribed
 //! coordinate `q_p = g_p(t)` is substituted with its rate `g_p'` and acceleration `g_p''`.
@@ -9,44 +9,9 @@
 #![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
 
 use crate::eom::{ConstraintForce, EquationsOfMotion, Method};
-use crate::lagrange::{lagrange, FullEquations};
-use crate::matrix_util::{eval_many, random_state, solve_dense, subs_all, Partials, SplitMix};
-use crate::model::{MechError, System};
-use crate::olsen::olsen;
-use crate::whittaker::whittaker;
-use hamel_sym::{Context, ExprId};
-
-/// The full (unprescribed) equations by one method.
-pub(crate) fn derive_full(
-    ctx: &mut Context,
-    sys: &System,
-    method: Method,
-) -> Result<FullEquations, MechError> {
-    match method {
-        Method::Lagrange => lagrange(ctx, sys),
-        Method::Whittaker => whittaker(ctx, sys),
-        Method::Olsen => olsen(ctx, sys),
-        Method::Quasi => unreachable!("the quasi method has its own driver"),
-    }
-}
-
-/// Derive the equations of motion of `sys` by `method`, apply its prescribed motions and check
-/// the mass matrix of the free coordinates for singularity.
-pub fn derive(
-    ctx: &mut Context,
-    sys: &System,
-    method: Method,
-) -> Result<EquationsOfMotion, MechError> {
-    if method == Method::Quasi {
-        let eom = crate::quasi::derive(ctx, sys)?;
-        check_mass_matrix(ctx, sys, &eom)?;
-        return Ok(eom);
-    }
-    let full = derive_full(ctx, sys, method)?;
-    let eom = apply_prescribed(ctx, sys, method, &full);
-    check_mass_matrix(ctx, sys, &eom)?;
-    Ok(eom)
-}
+use crate::methods::FullEquations;
+use crate::system::System;
+use hamel_sym::{Context, DiffCache, ExprId};
 
 /// Substitute the prescribed motions into full equations (see the module doc).
 pub fn apply_prescribed(
@@ -56,7 +21,7 @@ pub fn apply_prescribed(
     full: &FullEquations,
 ) -> EquationsOfMotion {
     let n = sys.coordinates.len();
-    let mut diff = Partials::new();
+    let mut diff = DiffCache::new();
     let mut map = Vec::new();
     let mut accel = vec![None; n];
     for &(p, g) in &sys.prescribed {
@@ -70,7 +35,7 @@ pub fn apply_prescribed(
     // Substitute everything in one pass (shared subexpressions are substituted once).
     let mut roots: Vec<ExprId> = full.mass.iter().flatten().copied().collect();
     roots.extend(&full.forcing);
-    let out = subs_all(ctx, &roots, &map);
+    let out = ctx.subs_many(&roots, &map);
     let m = |i: usize, j: usize| out[i * n + j];
     let f = |i: usize| out[n * n + i];
     let mut mass_matrix = Vec::with_capacity(free.len());
@@ -118,54 +83,5 @@ pub fn apply_prescribed(
         forcing,
         parameters: sys.parameters.iter().map(|p| p.symbol).collect(),
         constraint_forces,
-    }
-}
-
-/// A zero row of `M`, or a numerically singular `M` at random states, is an error naming the
-/// coordinate without inertia.
-pub fn check_mass_matrix(
-    ctx: &mut Context,
-    sys: &System,
-    eom: &EquationsOfMotion,
-) -> Result<(), MechError> {
-    let n = eom.ndof();
-    let name = |ctx: &Context, i: usize| {
-        ctx.symbol_id(eom.coordinates[i])
-            .map(|s| ctx.symbol_name(s).to_string())
-            .unwrap_or_default()
-    };
-    for i in 0..n {
-        if eom.mass_matrix[i].iter().all(|&e| ctx.is_zero(e)) {
-            return Err(MechError::SingularMass {
-                model: sys.name.clone(),
-                coordinate: name(ctx, i),
-                detail: "has no inertia (its row of the mass matrix is zero: the kinetic energy does not contain its rate)".into(),
-            });
-        }
-    }
-    let roots: Vec<ExprId> = eom.mass_matrix.iter().flatten().copied().collect();
-    let mut rng = SplitMix(0x1234_5678);
-    let mut singular_col = None;
-    for _ in 0..2 {
-        let vals = random_state(ctx, sys, &mut rng);
-        let Ok(v) = eval_many(ctx, &roots, &|s| vals.get(s)) else {
-            return Ok(());
-        };
-        if v.iter().any(|x| !x.is_finite()) {
-            continue;
-        }
-        let a: Vec<Vec<f64>> = (0..n).map(|i| v[i * n..(i + 1) * n].to_vec()).collect();
-        match solve_dense(&a, &vec![1.0; n]) {
-            Ok(_) => return Ok(()),
-            Err(c) => singular_col = Some(c),
-        }
-    }
-    match singular_col {
-        Some(c) => Err(MechError::SingularMass {
-            model: sys.name.clone(),
-            coordinate: name(ctx, c),
-            detail: "is not determined by the mass matrix, which is singular at random states (its column is a combination of the others)".into(),
-        }),
-        None => Ok(()),
     }
 }

@@ -7,9 +7,10 @@
 //! compared through [`coordinate_accelerations`], which maps the speeds back to `q''` with the
 //! kinematics `q' = G(q) u`.
 
-use hamel_mech::matrix_util::{random_state, solve_dense, Partials, SplitMix};
+use hamel_mech::random::SplitMix64;
 use hamel_mech::{derive, BuildOptions, EquationsOfMotion, Method, Model, System};
-use hamel_sym::{Context, ExprId, SymbolId};
+use hamel_num::linalg::solve;
+use hamel_sym::{Context, DiffCache, ExprId, SymbolId};
 use std::collections::HashMap;
 
 /// One model and the methods to compare on it.
@@ -133,7 +134,7 @@ pub fn coordinate_accelerations(
     v: &mut HashMap<SymbolId, f64>,
 ) -> (Vec<f64>, Vec<f64>) {
     let n = eom.ndof();
-    let mut d = Partials::new();
+    let mut d = DiffCache::new();
     let t = ctx.time();
     let rate = |ctx: &mut Context, e: ExprId| {
         let s = ctx.symbol_id(e).expect("symbol");
@@ -146,7 +147,7 @@ pub fn coordinate_accelerations(
         let mut g = Vec::new();
         for i in 0..n {
             for k in 0..n {
-                g.push(d.d(ctx, eom.kinematics[i], eom.speeds[k]));
+                g.push(d.diff(ctx, eom.kinematics[i], eom.speeds[k]));
             }
         }
         for &u in &eom.speeds {
@@ -154,9 +155,8 @@ pub fn coordinate_accelerations(
         }
         let vals = Values(v.clone());
         let gv = eval(ctx, &g, &vals);
-        let a: Vec<Vec<f64>> = (0..n).map(|i| gv[i * n..(i + 1) * n].to_vec()).collect();
         let qdv: Vec<f64> = qd.iter().map(|&x| v[&ctx.symbol_id(x).unwrap()]).collect();
-        let u = solve_dense(&a, &qdv).expect("kinematics invertible");
+        let u = solve(&gv, &qdv).expect("kinematics invertible");
         for (k, &s) in eom.speeds.iter().enumerate() {
             v.insert(ctx.symbol_id(s).unwrap(), u[k]);
         }
@@ -165,8 +165,7 @@ pub fn coordinate_accelerations(
     let mut roots: Vec<ExprId> = eom.mass_matrix.iter().flatten().copied().collect();
     roots.extend(&eom.forcing);
     let r = eval(ctx, &roots, &vals);
-    let a: Vec<Vec<f64>> = (0..n).map(|i| r[i * n..(i + 1) * n].to_vec()).collect();
-    let udv = solve_dense(&a, &r[n * n..]).expect("mass matrix invertible");
+    let udv = solve(&r[..n * n], &r[n * n..]).expect("mass matrix invertible");
     for (k, &s) in ud.iter().enumerate() {
         v.insert(ctx.symbol_id(s).unwrap(), udv[k]);
     }
@@ -176,12 +175,12 @@ pub fn coordinate_accelerations(
         let k = eom.kinematics[i];
         let mut terms = Vec::new();
         for j in 0..n {
-            let a = d.d(ctx, k, eom.coordinates[j]);
+            let a = d.diff(ctx, k, eom.coordinates[j]);
             terms.push(ctx.mul(a, qd[j]));
-            let b = d.d(ctx, k, eom.speeds[j]);
+            let b = d.diff(ctx, k, eom.speeds[j]);
             terms.push(ctx.mul(b, ud[j]));
         }
-        terms.push(d.d(ctx, k, t));
+        terms.push(d.diff(ctx, k, t));
         qdd_terms.push(ctx.add_many(terms));
     }
     let vals = Values(v.clone());
@@ -201,8 +200,8 @@ fn run(case: &Case, method: Method, seed: u64) -> Outcome {
         .unwrap_or_else(|e| panic!("{}: {e}", case.label));
     let eom = derive(&mut ctx, &sys, method)
         .unwrap_or_else(|e| panic!("{} by {}: {e}", case.label, method.name()));
-    let mut rng = SplitMix(seed);
-    let state = random_state(&mut ctx, &sys, &mut rng);
+    let mut rng = SplitMix64::new(seed);
+    let state = sys.random_state(&mut ctx, &mut rng);
     let mut v: HashMap<SymbolId, f64> = state.0.into_iter().collect();
     // Parameters that are zero in the file (applied forces, say) get random values, so that
     // every term is exercised.
@@ -268,8 +267,8 @@ fn double_pendulum_matches_closed_form() {
         let mut ctx = Context::new();
         let sys = case.model.build(&mut ctx, &case.opts).unwrap();
         let eom = derive(&mut ctx, &sys, method).unwrap();
-        let mut rng = SplitMix(7);
-        let state = random_state(&mut ctx, &sys, &mut rng);
+        let mut rng = SplitMix64::new(7);
+        let state = sys.random_state(&mut ctx, &mut rng);
         let mut v: HashMap<SymbolId, f64> = state.0.into_iter().collect();
         let (qdd, _) = coordinate_accelerations(&mut ctx, &eom, &mut v);
         let val = |ctx: &Context, n: &str| v[&ctx.symbol_id(ctx.lookup(n).unwrap()).unwrap()];

@@ -17,7 +17,7 @@
 //! Total time derivative: `d/dt` of a coordinate `x` of order `k` is the symbol of order
 //! `k+1`, of `t` is 1, of a parameter is 0; so `dt(e) = Σ ∂e/∂s · s' + ∂e/∂t` in one pass.
 
-use crate::expr::{Context, ExprId, Func, Func2, FxMap, Node, SymbolKind};
+use crate::expr::{Context, ExprId, Func, Func2, FxMap, Node, SymbolId, SymbolKind};
 
 /// What a [`Differentiator`] differentiates with respect to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,6 +26,9 @@ pub enum DiffVar {
     Partial(ExprId),
     /// Total derivative with respect to time `t` (coordinates are functions of time).
     Time,
+    /// Directional derivative `Σ_k ∂e/∂v_k · w_k` along the seeds `(v_k, w_k)` of
+    /// [`Differentiator::directional`] (every other symbol held constant).
+    Directional,
 }
 
 /// A memoising differentiator for one variable; reuse it for many expressions.
@@ -33,6 +36,8 @@ pub enum DiffVar {
 pub struct Differentiator {
     var: DiffVar,
     memo: FxMap<ExprId, ExprId>,
+    /// The derivative of each seed symbol ([`DiffVar::Directional`] only).
+    seeds: FxMap<ExprId, ExprId>,
 }
 
 impl Differentiator {
@@ -48,6 +53,7 @@ impl Differentiator {
         Differentiator {
             var: DiffVar::Partial(wrt),
             memo: FxMap::default(),
+            seeds: FxMap::default(),
         }
     }
 
@@ -56,6 +62,24 @@ impl Differentiator {
         Differentiator {
             var: DiffVar::Time,
             memo: FxMap::default(),
+            seeds: FxMap::default(),
+        }
+    }
+
+    /// Directional derivatives `Σ_k ∂e/∂v_k · w_k` along `dirs = [(v_k, w_k)]`, all `v_k`
+    /// symbols: one memoised pass instead of `k` partials. With `v = (q, t)` and `w = (q', 1)`
+    /// it is the part of `de/dt` that holds the rates `q'` fixed (no `q''`).
+    ///
+    /// Panics when a `v_k` is not a symbol (a programmer error).
+    pub fn directional(ctx: &Context, dirs: &[(ExprId, ExprId)]) -> Differentiator {
+        assert!(
+            dirs.iter().all(|&(v, _)| ctx.symbol_id(v).is_some()),
+            "Differentiator::directional needs symbols"
+        );
+        Differentiator {
+            var: DiffVar::Directional,
+            memo: FxMap::default(),
+            seeds: dirs.iter().copied().collect(),
         }
     }
 
@@ -97,6 +121,66 @@ impl Differentiator {
         self.memo[&e]
     }
 
+    /// [`Differentiator::diff`], skipping every subtree that `deps` shows free of the
+    /// variable (its derivative is zero): the same result, without visiting those nodes.
+    pub fn diff_pruned(&mut self, ctx: &mut Context, e: ExprId, deps: &mut Dependence) -> ExprId {
+        // nodes whose mask has no bit in common with `wbit` have derivative zero
+        let wbit = match self.var {
+            DiffVar::Partial(w) => {
+                let s = ctx.symbol_id(w).expect("partial with respect to a symbol");
+                if !ctx.is_time_dependent(s) {
+                    // parameters are not tracked by the masks: no pruning
+                    return self.diff(ctx, e);
+                }
+                deps.bit(ctx, s)
+            }
+            DiffVar::Time => u64::MAX,
+            DiffVar::Directional => {
+                let mut b = 0u64;
+                for &v in self.seeds.keys() {
+                    let s = ctx.symbol_id(v).expect("seed is a symbol");
+                    if !ctx.is_time_dependent(s) {
+                        return self.diff(ctx, e);
+                    }
+                    b |= deps.bit(ctx, s);
+                }
+                b
+            }
+        };
+        if let Some(&d) = self.memo.get(&e) {
+            return d;
+        }
+        if deps.mask(ctx, e) & wbit == 0 {
+            return Context::ZERO;
+        }
+        let mut stack: Vec<(ExprId, bool)> = vec![(e, false)];
+        let mut kids = Vec::new();
+        while let Some((x, expanded)) = stack.pop() {
+            if self.memo.contains_key(&x) {
+                continue;
+            }
+            if !expanded {
+                stack.push((x, true));
+                kids.clear();
+                ctx.push_children(x, &mut kids);
+                for &k in kids.iter().rev() {
+                    if self.memo.contains_key(&k) {
+                        continue;
+                    }
+                    if deps.mask(ctx, k) & wbit == 0 {
+                        self.memo.insert(k, Context::ZERO);
+                        continue;
+                    }
+                    stack.push((k, false));
+                }
+                continue;
+            }
+            let d = self.rule(ctx, x);
+            self.memo.insert(x, d);
+        }
+        self.memo[&e]
+    }
+
     /// Derivatives of several expressions.
     pub fn diff_many(&mut self, ctx: &mut Context, es: &[ExprId]) -> Vec<ExprId> {
         es.iter().map(|&e| self.diff(ctx, e)).collect()
@@ -121,6 +205,7 @@ impl Differentiator {
                     SymbolKind::Time => Context::ONE,
                     SymbolKind::Coordinate { .. } => ctx.derivative_of_symbol(s, 1),
                 },
+                DiffVar::Directional => self.seeds.get(&x).copied().unwrap_or(Context::ZERO),
             },
             Node::Add(ts) => {
                 let ds: Vec<ExprId> = ts
@@ -191,12 +276,92 @@ impl Differentiator {
     }
 }
 
+/// Which time-dependent symbols (coordinates, their derivatives, `t`) each node contains, as
+/// a bit mask per node (memoised): a subtree without the variable of a derivative is skipped.
+/// The first 63 such symbols met get a bit of their own; later ones share the all-ones mask,
+/// which only disables the skipping. Parameters are not tracked. `Undefined` counts as
+/// containing everything (so its derivative stays undefined).
+#[derive(Clone, Debug, Default)]
+pub struct Dependence {
+    masks: FxMap<ExprId, u64>,
+    bits: FxMap<SymbolId, u64>,
+}
+
+impl Dependence {
+    pub fn new() -> Dependence {
+        Dependence::default()
+    }
+
+    /// The bit of symbol `s` (0 for a parameter).
+    pub fn bit(&mut self, ctx: &Context, s: SymbolId) -> u64 {
+        if !ctx.is_time_dependent(s) {
+            return 0;
+        }
+        let n = self.bits.len();
+        *self
+            .bits
+            .entry(s)
+            .or_insert(if n < 63 { 1u64 << n } else { u64::MAX })
+    }
+
+    /// The mask of the time-dependent symbols in `e` (memoised, iterative).
+    pub fn mask(&mut self, ctx: &Context, e: ExprId) -> u64 {
+        if let Some(&m) = self.masks.get(&e) {
+            return m;
+        }
+        let mut stack = vec![(e, false)];
+        let mut kids = Vec::new();
+        while let Some((x, expanded)) = stack.pop() {
+            if self.masks.contains_key(&x) {
+                continue;
+            }
+            match ctx.node(x) {
+                Node::Num(_) => {
+                    self.masks.insert(x, 0);
+                    continue;
+                }
+                Node::Undefined => {
+                    self.masks.insert(x, u64::MAX);
+                    continue;
+                }
+                Node::Sym(s) => {
+                    let b = self.bit(ctx, *s);
+                    self.masks.insert(x, b);
+                    continue;
+                }
+                _ => {}
+            }
+            kids.clear();
+            ctx.push_children(x, &mut kids);
+            if expanded {
+                let m = kids.iter().fold(0u64, |m, k| m | self.masks[k]);
+                self.masks.insert(x, m);
+            } else {
+                stack.push((x, true));
+                for &k in kids.iter() {
+                    if !self.masks.contains_key(&k) {
+                        stack.push((k, false));
+                    }
+                }
+            }
+        }
+        self.masks[&e]
+    }
+
+    /// Whether `e` contains a coordinate, a coordinate derivative or `t`.
+    pub fn is_time_dependent(&mut self, ctx: &Context, e: ExprId) -> bool {
+        self.mask(ctx, e) != 0
+    }
+}
+
 /// Differentiators for several variables, created on demand and kept (mechanics: ∂/∂q_k of
-/// every ∂T/∂q'_j reuses one memo per `q_k`).
+/// every ∂T/∂q'_j reuses one memo per `q_k`). Subtrees free of a coordinate-like variable
+/// are skipped ([`Dependence`]): this is the derivative cache every derivation method uses.
 #[derive(Clone, Debug, Default)]
 pub struct DiffCache {
     partial: FxMap<ExprId, Differentiator>,
     time: Option<Differentiator>,
+    deps: Dependence,
 }
 
 impl DiffCache {
@@ -213,14 +378,26 @@ impl DiffCache {
         self.partial
             .entry(wrt)
             .or_insert_with(|| Differentiator::partial(ctx, wrt))
-            .diff(ctx, e)
+            .diff_pruned(ctx, e, &mut self.deps)
     }
 
     /// `d e / dt`.
     pub fn dt(&mut self, ctx: &mut Context, e: ExprId) -> ExprId {
         self.time
             .get_or_insert_with(Differentiator::time)
-            .diff(ctx, e)
+            .diff_pruned(ctx, e, &mut self.deps)
+    }
+
+    /// The directional derivative `Σ_k ∂e/∂v_k · w_k` with a differentiator made by
+    /// [`Differentiator::directional`] (kept by the caller: one per direction), skipping the
+    /// subtrees this cache's [`Dependence`] shows free of every `v_k`.
+    pub fn along(&mut self, ctx: &mut Context, dir: &mut Differentiator, e: ExprId) -> ExprId {
+        dir.diff_pruned(ctx, e, &mut self.deps)
+    }
+
+    /// The dependence masks (which time-dependent symbols each node contains).
+    pub fn dependence(&mut self) -> &mut Dependence {
+        &mut self.deps
     }
 }
 
@@ -396,6 +573,54 @@ mod tests {
         }
         let d = c.diff(e, x);
         assert!(c.dag_size(&[d]) > 20000);
+    }
+
+    #[test]
+    fn cache_and_directional_equal_the_plain_derivatives() {
+        // the pruned cache gives the very same nodes as the unpruned derivative; the
+        // directional derivative equals the chain of partials; with more than 63
+        // time-dependent symbols (shared masks) too
+        for extra in [0usize, 70] {
+            let mut c = Context::new();
+            let x = c.coordinate("x");
+            let y = c.coordinate("y");
+            let xd = c.symbol("x'");
+            let yd = c.symbol("y'");
+            let a = c.symbol("a");
+            let t = c.time();
+            let mut es =
+                vec![
+                    crate::parse(&mut c, "a*x^2*y*sin(x*t) + exp(y)*x'^2 + tan(x)*y' + a^y")
+                        .unwrap(),
+                ];
+            let mut sum = Vec::new();
+            for i in 0..extra {
+                let z = c.coordinate(&format!("z{i}"));
+                sum.push(c.mul(z, x));
+            }
+            let s = c.add_many(sum);
+            es.push(c.add(s, es[0]));
+            let mut cache = DiffCache::new();
+            for &e in &es {
+                for v in [x, y, xd, yd, a, t] {
+                    assert_eq!(cache.diff(&mut c, e, v), c.diff(e, v));
+                }
+                assert_eq!(cache.dt(&mut c, e), c.dt(e));
+                let mut dir =
+                    Differentiator::directional(&c, &[(x, xd), (y, yd), (t, Context::ONE)]);
+                let along = cache.along(&mut c, &mut dir, e);
+                let (dx, dy, dtt) = (c.diff(e, x), c.diff(e, y), c.diff(e, t));
+                let (m1, m2) = (c.mul(dx, xd), c.mul(dy, yd));
+                let chain = c.add_many([m1, m2, dtt]);
+                let v = |c: &Context, e: ExprId| {
+                    c.eval(e, &|s| Some(0.3 + 0.1 * s.index() as f64)).unwrap()
+                };
+                let (va, vc) = (v(&c, along), v(&c, chain));
+                assert!((va - vc).abs() < 1e-12 * vc.abs().max(1.0), "{va} vs {vc}");
+            }
+            assert!(cache.dependence().is_time_dependent(&c, es[0]));
+            assert!(!cache.dependence().is_time_dependent(&c, a));
+        }
     }
 
     #[test]

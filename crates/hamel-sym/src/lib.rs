@@ -18,7 +18,7 @@ pub mod subs;
 #[doc(hidden)]
 pub mod testing;
 
-pub use diff::{DiffCache, DiffVar, Differentiator};
+pub use diff::{Dependence, DiffCache, DiffVar, Differentiator};
 pub use eval::EvalError;
 pub use expr::{Context, ExprId, Func, Func2, Node, SymbolId, SymbolKind};
 pub use number::Number;

@@ -21,14 +21,14 @@
 
 #![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
 
-use crate::lagrange::{applied, FullEquations};
-use crate::matrix_util::{subs_all, Partials};
-use crate::model::{MechError, System};
-use hamel_sym::{Context, ExprId};
+use super::{applied, FullEquations};
+use crate::error::MechError;
+use crate::system::System;
+use hamel_sym::{Context, DiffCache, ExprId};
 
 /// Derive by Whittaker's explicit form. Errors when `T` is not quadratic in the rates.
 pub fn whittaker(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechError> {
-    let mut diff = Partials::new();
+    let mut diff = DiffCache::new();
     let n = sys.coordinates.len();
     let t = ctx.time();
     let q = &sys.coordinates;
@@ -36,10 +36,10 @@ pub fn whittaker(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechE
     let rate_syms: Vec<_> = u.iter().map(|&x| ctx.symbol_id(x).expect("rate")).collect();
     // Inertia coefficients.
     let mut m = vec![vec![Context::ZERO; n]; n];
-    let grad: Vec<ExprId> = (0..n).map(|i| diff.d(ctx, sys.kinetic, u[i])).collect();
+    let grad: Vec<ExprId> = (0..n).map(|i| diff.diff(ctx, sys.kinetic, u[i])).collect();
     for i in 0..n {
         for j in i..n {
-            let mij = diff.d(ctx, grad[i], u[j]);
+            let mij = diff.diff(ctx, grad[i], u[j]);
             if let Some(bad) = ctx
                 .free_symbols(mij)
                 .into_iter()
@@ -58,7 +58,7 @@ pub fn whittaker(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechE
     let zero: Vec<(ExprId, ExprId)> = u.iter().map(|&x| (x, Context::ZERO)).collect();
     let mut roots = grad.clone();
     roots.push(sys.kinetic);
-    let at_rest = subs_all(ctx, &roots, &zero);
+    let at_rest = ctx.subs_many(&roots, &zero);
     let a = &at_rest[..n];
     let t0 = at_rest[n];
     let applied = applied(ctx, sys, &mut diff);
@@ -69,9 +69,9 @@ pub fn whittaker(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechE
         // Christoffel symbols, j <= k with weight 2 off the diagonal.
         for j in 0..n {
             for k in j..n {
-                let a1 = diff.d(ctx, m[i][j], q[k]);
-                let a2 = diff.d(ctx, m[i][k], q[j]);
-                let a3 = diff.d(ctx, m[j][k], q[i]);
+                let a1 = diff.diff(ctx, m[i][j], q[k]);
+                let a2 = diff.diff(ctx, m[i][k], q[j]);
+                let a3 = diff.diff(ctx, m[j][k], q[i]);
                 let s = ctx.add(a1, a2);
                 let s = ctx.sub(s, a3);
                 if ctx.is_zero(s) {
@@ -85,9 +85,9 @@ pub fn whittaker(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechE
         }
         for j in 0..n {
             // ∂m_ij/∂t q'_j
-            let mt = diff.d(ctx, m[i][j], t);
-            let g1 = diff.d(ctx, a[i], q[j]);
-            let g2 = diff.d(ctx, a[j], q[i]);
+            let mt = diff.diff(ctx, m[i][j], t);
+            let g1 = diff.diff(ctx, a[i], q[j]);
+            let g2 = diff.diff(ctx, a[j], q[i]);
             let g = ctx.sub(g1, g2);
             let c = ctx.add(mt, g);
             if !ctx.is_zero(c) {
@@ -95,9 +95,9 @@ pub fn whittaker(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechE
                 terms.push(term);
             }
         }
-        let at = diff.d(ctx, a[i], t);
+        let at = diff.diff(ctx, a[i], t);
         terms.push(ctx.neg(at));
-        terms.push(diff.d(ctx, t0, q[i]));
+        terms.push(diff.diff(ctx, t0, q[i]));
         forcing.push(ctx.add_many(terms));
     }
     mass.truncate(n);

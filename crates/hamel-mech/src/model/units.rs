@@ -272,7 +272,7 @@ pub fn dimension_of(
 
 /// A short readable rendering of an expression for messages.
 pub(crate) fn show(ctx: &Context, e: ExprId) -> String {
-    let s = crate::matrix_util::text(ctx, e);
+    let s = hamel_sym::print::to_text(ctx, e);
     if s.chars().count() > 80 {
         let cut: String = s.chars().take(77).collect();
         format!("{cut}...")

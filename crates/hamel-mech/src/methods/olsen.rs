@@ -15,10 +15,10 @@
 
 #![allow(clippy::needless_range_loop)] // index notation mirrors the formulas (m_ij, M_jk)
 
-use crate::lagrange::{applied, FullEquations};
-use crate::matrix_util::Partials;
-use crate::model::{MechError, System};
-use hamel_sym::{Context, ExprId};
+use super::{applied, FullEquations};
+use crate::error::MechError;
+use crate::system::System;
+use hamel_sym::{Context, DiffCache, ExprId};
 
 /// Derive by Olsen's form. Errors when the model has no point masses.
 pub fn olsen(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechError> {
@@ -27,7 +27,7 @@ pub fn olsen(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechError
             model: sys.name.clone(),
         });
     }
-    let mut diff = Partials::new();
+    let mut diff = DiffCache::new();
     let n = sys.coordinates.len();
     let t = ctx.time();
     let q = &sys.coordinates;
@@ -41,14 +41,14 @@ pub fn olsen(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechError
             let r = pm.position[c];
             let mut b_terms = Vec::new();
             for i in 0..n {
-                dr[p][i][c] = diff.d(ctx, r, q[i]);
-                let rit = diff.d(ctx, dr[p][i][c], t);
+                dr[p][i][c] = diff.diff(ctx, r, q[i]);
+                let rit = diff.diff(ctx, dr[p][i][c], t);
                 if !ctx.is_zero(rit) {
                     b_terms.push(ctx.mul_many([Context::TWO, rit, u[i]]));
                 }
             }
-            let rt = diff.d(ctx, r, t);
-            b_terms.push(diff.d(ctx, rt, t));
+            let rt = diff.diff(ctx, r, t);
+            b_terms.push(diff.diff(ctx, rt, t));
             bvec[p][c] = ctx.add_many(b_terms);
         }
     }
@@ -81,7 +81,7 @@ pub fn olsen(ctx: &mut Context, sys: &System) -> Result<FullEquations, MechError
                 for p in 0..np {
                     let mut d2 = [Context::ZERO; 3];
                     for c in 0..3 {
-                        d2[c] = diff.d(ctx, dr[p][j][c], q[k]);
+                        d2[c] = diff.diff(ctx, dr[p][j][c], q[k]);
                     }
                     let d = dot(ctx, &dr[p][i], &d2);
                     if !ctx.is_zero(d) {

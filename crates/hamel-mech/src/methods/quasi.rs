@@ -536,7 +536,7 @@ fn parameters_of<'a>(ctx: &Context, es: impl Iterator<Item = &'a ExprId>) -> Vec
 /// other methods: `hamel derive --method quasi` calls this.
 pub fn derive(
     ctx: &mut Context,
-    sys: &crate::model::System,
+    sys: &crate::system::System,
 ) -> Result<EquationsOfMotion, QuasiError> {
     if !sys.prescribed.is_empty() {
         let names: Vec<String> = sys

@@ -1,0 +1,630 @@
+//! Building the symbolic [`System`] from a [`Model`]: parse and check every expression (symbols,
+//! units), form the generalised forces of the loads and the kinetic energy of the point masses.
+
+use super::units::{dimension_of, parse_unit, show, Dim};
+use super::{BuildOptions, Model, Text};
+use crate::error::{MechError, Problem};
+use crate::system::{Parameter, PointMass, System};
+use hamel_sym::{Context, DiffCache, ExprId, SymbolId, SymbolKind};
+
+/// What a symbol in an expression may be.
+#[derive(Clone, Copy, PartialEq)]
+enum Allow {
+    /// q, q', t, parameters (kinetic energy, dissipation, forces, velocities).
+    Rates,
+    /// q, t, parameters (potential, positions, masses).
+    Positions,
+    /// t and parameters; new symbols become parameters (prescribed motions).
+    Motion,
+}
+
+struct Builder<'a> {
+    ctx: &'a mut Context,
+    problems: Vec<Problem>,
+    coords: Vec<ExprId>,
+    params: Vec<Parameter>,
+    /// Symbols introduced by prescriptions.
+    introduced: Vec<ExprId>,
+}
+
+impl Builder<'_> {
+    fn problem(&mut self, line: usize, key: &str, message: String) {
+        self.problems.push(Problem {
+            line: (line > 0).then_some(line),
+            key: key.to_string(),
+            message,
+        });
+    }
+
+    fn is_coordinate(&self, s: SymbolId) -> bool {
+        self.coords
+            .iter()
+            .any(|&c| self.ctx.symbol_id(c) == Some(s))
+    }
+
+    fn is_parameter(&self, e: ExprId) -> bool {
+        self.params.iter().any(|p| p.symbol == e) || self.introduced.contains(&e)
+    }
+
+    /// Parse `src` and check its symbols; `None` after recording the problems.
+    fn expr(&mut self, src: &str, line: usize, key: &str, allow: Allow) -> Option<ExprId> {
+        let e = match hamel_sym::parse::parse(self.ctx, src) {
+            Ok(e) => e,
+            Err(err) => {
+                self.problem(line, key, format!("cannot parse `{src}`: {err}"));
+                return None;
+            }
+        };
+        let mut ok = true;
+        for s in self.ctx.free_symbols(e) {
+            let info = self.ctx.symbol_info(s).clone();
+            let se = info.expr();
+            let bad = match info.kind {
+                SymbolKind::Time => None,
+                SymbolKind::Coordinate { base, order } => {
+                    if !self.is_coordinate(base) {
+                        Some(format!(
+                            "unknown symbol `{}`: `{}` is not a coordinate (coordinates: {})",
+                            info.name,
+                            self.ctx.symbol_name(base),
+                            self.coord_names()
+                        ))
+                    } else if allow == Allow::Motion {
+                        Some(format!(
+                            "`{}`: a prescribed motion may depend only on `t` and parameters",
+                            info.name
+                        ))
+                    } else if order >= 1 && allow == Allow::Positions {
+                        Some(format!(
+                            "`{}`: rates are not allowed here (only coordinates, parameters and `t`)",
+                            info.name
+                        ))
+                    } else if order >= 2 {
+                        Some(format!(
+                            "`{}`: accelerations are not allowed in a model",
+                            info.name
+                        ))
+                    } else {
+                        None
+                    }
+                }
+                SymbolKind::Parameter => {
+                    if self.is_parameter(se) {
+                        None
+                    } else if info.name == "pi" {
+                        // the constant π, unless the model declares a parameter of that name
+                        self.introduced.push(se);
+                        None
+                    } else if allow == Allow::Motion {
+                        self.introduced.push(se);
+                        None
+                    } else {
+                        Some(format!(
+                            "unknown symbol `{}`: not a coordinate, a coordinate rate, a parameter or `t` (declare it under [parameters])",
+                            info.name
+                        ))
+                    }
+                }
+            };
+            if let Some(msg) = bad {
+                self.problem(line, key, msg);
+                ok = false;
+            }
+        }
+        ok.then_some(e)
+    }
+
+    fn coord_names(&self) -> String {
+        self.coords
+            .iter()
+            .filter_map(|&c| self.ctx.symbol_id(c))
+            .map(|s| self.ctx.symbol_name(s).to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    fn vector(
+        &mut self,
+        parts: &[String],
+        line: usize,
+        key: &str,
+        allow: Allow,
+    ) -> Option<[ExprId; 3]> {
+        if parts.len() != 3 {
+            self.problem(
+                line,
+                key,
+                format!(
+                    "expected 3 components [x, y, z], found {} (write \"0\" for a zero component)",
+                    parts.len()
+                ),
+            );
+            return None;
+        }
+        let mut out = [Context::ZERO; 3];
+        let mut ok = true;
+        for (i, p) in parts.iter().enumerate() {
+            match self.expr(p, line, key, allow) {
+                Some(e) => out[i] = e,
+                None => ok = false,
+            }
+        }
+        ok.then_some(out)
+    }
+}
+
+fn dot(ctx: &mut Context, a: &[ExprId; 3], b: &[ExprId; 3]) -> ExprId {
+    let t: Vec<ExprId> = (0..3).map(|i| ctx.mul(a[i], b[i])).collect();
+    ctx.add_many(t)
+}
+
+fn is_name(s: &str) -> bool {
+    let mut ch = s.chars();
+    matches!(ch.next(), Some(c) if c.is_alphabetic() || c == '_')
+        && ch.all(|c| c.is_alphanumeric() || c == '_')
+}
+
+/// `T = Σ ½ m_p |dR_p/dt|²` of point masses.
+fn kinetic_of_masses(ctx: &mut Context, masses: &[PointMass], diff: &mut DiffCache) -> ExprId {
+    let mut terms = Vec::new();
+    for m in masses {
+        let v: Vec<ExprId> = m.position.iter().map(|&x| diff.dt(ctx, x)).collect();
+        let v = [v[0], v[1], v[2]];
+        let v2 = dot(ctx, &v, &v);
+        terms.push(ctx.mul_many([Context::HALF, m.mass, v2]));
+    }
+    ctx.add_many(terms)
+}
+
+type Check<'a> = (String, usize, ExprId, Dim, &'a str);
+
+impl Model {
+    /// Parse and check every expression into `ctx` (use a fresh context per model). All
+    /// problems are reported together.
+    pub fn build(&self, ctx: &mut Context, opts: &BuildOptions) -> Result<System, MechError> {
+        let mut b = Builder {
+            ctx,
+            problems: Vec::new(),
+            coords: Vec::new(),
+            params: Vec::new(),
+            introduced: Vec::new(),
+        };
+        let cl = self.coordinates_line;
+        // Coordinates first, so that `x'` is the rate of a declared coordinate.
+        if self.coordinates.is_empty() {
+            b.problem(cl, "coordinates", "no coordinates given".into());
+        }
+        for c in &self.coordinates {
+            if !is_name(&c.name) || c.name == "t" {
+                b.problem(
+                    cl,
+                    "coordinates",
+                    format!("`{}` is not a valid coordinate name", c.name),
+                );
+                continue;
+            }
+            let e = b.ctx.coordinate(&c.name);
+            if b.coords.contains(&e) {
+                b.problem(
+                    cl,
+                    "coordinates",
+                    format!("coordinate `{}` listed twice", c.name),
+                );
+                continue;
+            }
+            b.coords.push(e);
+            if let Some(u) = &c.unit {
+                if let Err(msg) = parse_unit(u) {
+                    b.problem(
+                        cl,
+                        &format!("coordinates.{}", c.name),
+                        format!("bad unit: {msg}"),
+                    );
+                }
+            }
+        }
+        let rates: Vec<ExprId> = b
+            .coords
+            .clone()
+            .into_iter()
+            .map(|c| {
+                let s = b.ctx.symbol_id(c).expect("symbol");
+                b.ctx.derivative_of_symbol(s, 1)
+            })
+            .collect();
+        // Parameters.
+        for p in &self.parameters {
+            let key = format!("parameters.{}", p.name);
+            if !is_name(&p.name) || p.name == "t" {
+                b.problem(
+                    p.line,
+                    &key,
+                    format!("`{}` is not a valid parameter name", p.name),
+                );
+                continue;
+            }
+            if self.coordinates.iter().any(|c| c.name == p.name) {
+                b.problem(
+                    p.line,
+                    &key,
+                    format!("`{}` is both a coordinate and a parameter", p.name),
+                );
+                continue;
+            }
+            let value = opts
+                .set
+                .iter()
+                .rev()
+                .find(|(n, _)| *n == p.name)
+                .map(|x| x.1)
+                .or(p.value);
+            if value.is_none() {
+                b.problem(
+                    p.line,
+                    &key,
+                    format!(
+                        "parameter `{}` has no value: give `value = ...` or set it (--set {}=...)",
+                        p.name, p.name
+                    ),
+                );
+            }
+            if let Some(u) = &p.unit {
+                if let Err(msg) = parse_unit(u) {
+                    b.problem(p.line, &key, format!("bad unit: {msg}"));
+                }
+            }
+            let symbol = b.ctx.symbol(&p.name);
+            b.params.push(Parameter {
+                symbol,
+                name: p.name.clone(),
+                value,
+                unit: p.unit.clone(),
+                doc: p.doc.clone(),
+            });
+        }
+        // Energies.
+        let get = |b: &mut Builder, t: &Option<Text>, key: &str, allow: Allow| match t {
+            None => Some(Context::ZERO),
+            Some(t) => b.expr(&t.text, t.line, key, allow),
+        };
+        let kinetic = get(&mut b, &self.kinetic, "kinetic", Allow::Rates);
+        let potential = get(&mut b, &self.potential, "potential", Allow::Positions);
+        let dissipation = get(&mut b, &self.dissipation, "dissipation", Allow::Rates);
+        // Point masses (constant masses).
+        let mut masses = Vec::new();
+        let mut mass_index = Vec::new();
+        for (i, m) in self.masses.iter().enumerate() {
+            let key = format!("masses[{}]", i + 1);
+            let mass = b.expr(&m.mass, m.line, &format!("{key}.mass"), Allow::Positions);
+            if let Some(me) = mass {
+                let t = b.ctx.symbol_id(b.ctx.time()).expect("t");
+                let varies = b
+                    .ctx
+                    .free_symbols(me)
+                    .into_iter()
+                    .any(|s| s == t || b.ctx.is_time_dependent(s));
+                if varies {
+                    b.problem(
+                        m.line,
+                        &format!("{key}.mass"),
+                        "a point mass must be constant (parameters only)".into(),
+                    );
+                }
+            }
+            let pos = b.vector(
+                &m.position,
+                m.line,
+                &format!("{key}.position"),
+                Allow::Positions,
+            );
+            if let (Some(mass), Some(position)) = (mass, pos) {
+                masses.push(PointMass { mass, position });
+                mass_index.push(i);
+            }
+        }
+        if self.kinetic.is_none() && self.masses.is_empty() {
+            b.problem(
+                0,
+                "kinetic",
+                "no kinetic energy: give `kinetic = \"...\"` or the point masses ([[masses]])"
+                    .into(),
+            );
+        }
+        // Generalised forces, direct and by virtual work / power.
+        let n = b.coords.len();
+        let mut forces: Vec<Vec<ExprId>> = vec![Vec::new(); n];
+        let mut direct: Vec<(String, usize, usize, ExprId)> = Vec::new();
+        let mut diff = DiffCache::new();
+        for (name, t) in &self.generalized_forces {
+            let key = format!("generalized_forces.{name}");
+            let idx = self.coordinates.iter().position(|c| c.name == *name);
+            let e = b.expr(&t.text, t.line, &key, Allow::Rates);
+            match (idx, e) {
+                (Some(i), Some(e)) if i < n => {
+                    forces[i].push(e);
+                    direct.push((key, t.line, i, e));
+                }
+                (None, _) => b.problem(
+                    t.line,
+                    &key,
+                    format!(
+                        "`{name}` is not a coordinate (coordinates: {})",
+                        self.coordinate_names()
+                    ),
+                ),
+                _ => {}
+            }
+        }
+        let mut load_terms: Vec<(usize, ExprId, bool)> = Vec::new();
+        for (li, l) in self.loads.iter().enumerate() {
+            let key = format!("loads[{}]", li + 1);
+            let f = b.vector(&l.force, l.line, &format!("{key}.force"), Allow::Rates);
+            let (v, power) = match (&l.point, &l.velocity) {
+                (Some(p), None) => (
+                    b.vector(p, l.line, &format!("{key}.point"), Allow::Positions),
+                    false,
+                ),
+                (None, Some(v)) => (
+                    b.vector(v, l.line, &format!("{key}.velocity"), Allow::Rates),
+                    true,
+                ),
+                _ => {
+                    b.problem(
+                        l.line,
+                        &key,
+                        "give exactly one of `point` (virtual work) or `velocity` (virtual power)"
+                            .into(),
+                    );
+                    continue;
+                }
+            };
+            if let (Some(f), Some(v)) = (f, v) {
+                for j in 0..n {
+                    let wrt = if power { rates[j] } else { b.coords[j] };
+                    let dv: Vec<ExprId> = v.iter().map(|&x| diff.diff(b.ctx, x, wrt)).collect();
+                    let q = dot(b.ctx, &f, &[dv[0], dv[1], dv[2]]);
+                    forces[j].push(q);
+                }
+                let fv = dot(b.ctx, &f, &v);
+                load_terms.push((li, fv, power));
+            }
+        }
+        // Prescribed motions.
+        let mut prescribed: Vec<(usize, ExprId)> = Vec::new();
+        let mut all_presc: Vec<(String, Text, String)> = self
+            .prescribed
+            .iter()
+            .map(|(k, t)| (k.clone(), t.clone(), format!("prescribed.{k}")))
+            .collect();
+        for (k, v) in &opts.prescribe {
+            all_presc.push((k.clone(), Text::new(v), format!("--prescribe {k}")));
+        }
+        for (name, t, key) in &all_presc {
+            match self.coordinates.iter().position(|c| c.name == *name) {
+                None => b.problem(
+                    t.line,
+                    key,
+                    format!(
+                        "cannot prescribe `{name}`: it is not a coordinate of the model (coordinates: {})",
+                        self.coordinate_names()
+                    ),
+                ),
+                Some(i) => {
+                    if let Some(e) = b.expr(&t.text, t.line, key, Allow::Motion) {
+                        prescribed.retain(|(j, _)| *j != i);
+                        prescribed.push((i, e));
+                    }
+                }
+            }
+        }
+        prescribed.sort_by_key(|x| x.0);
+        // Quasi-velocities.
+        let mut quasi = Vec::new();
+        for (name, text) in &self.quasi {
+            if let Some(e) = b.expr(text, 0, &format!("quasi.{name}"), Allow::Rates) {
+                quasi.push((name.clone(), e));
+            }
+        }
+        // Symbols introduced by prescriptions become parameters.
+        for e in std::mem::take(&mut b.introduced) {
+            if b.params.iter().any(|p| p.symbol == e) {
+                continue;
+            }
+            let s = b.ctx.symbol_id(e).expect("symbol");
+            let name = b.ctx.symbol_name(s).to_string();
+            let value = opts.set.iter().rev().find(|(n, _)| *n == name).map(|x| x.1);
+            let (value, unit, doc) = if name == "pi" {
+                (
+                    value.or(Some(std::f64::consts::PI)),
+                    Some("1".to_string()),
+                    "the constant π",
+                )
+            } else {
+                (value, None, "introduced by a prescribed motion")
+            };
+            b.params.push(Parameter {
+                symbol: e,
+                name,
+                value,
+                unit,
+                doc: Some(doc.into()),
+            });
+        }
+        for (name, _) in &opts.set {
+            if !b.params.iter().any(|p| p.name == *name) {
+                b.problem(
+                    0,
+                    &format!("--set {name}"),
+                    format!("`{name}` is not a parameter of the model"),
+                );
+            }
+        }
+        // Kinetic energy from the masses when not given.
+        let kinetic = if self.kinetic.is_none() && !masses.is_empty() {
+            Some(kinetic_of_masses(b.ctx, &masses, &mut diff))
+        } else {
+            kinetic
+        };
+        // Units.
+        // (checked on every expression that parsed, so unit problems are listed with the rest)
+        if self.coordinates.iter().any(|c| c.unit.is_some()) {
+            let t_sym = b.ctx.symbol_id(b.ctx.time()).expect("t");
+            let mut sym_dims: Vec<(SymbolId, Option<Dim>)> = vec![(t_sym, Some(Dim::TIME))];
+            for (i, c) in self.coordinates.iter().enumerate() {
+                let d = c.unit.as_deref().and_then(|u| parse_unit(u).ok());
+                sym_dims.push((b.ctx.symbol_id(b.coords[i]).expect("symbol"), d));
+                sym_dims.push((
+                    b.ctx.symbol_id(rates[i]).expect("symbol"),
+                    d.map(|d| d.per(Dim::TIME)),
+                ));
+            }
+            for p in &b.params {
+                let d = p.unit.as_deref().and_then(|u| parse_unit(u).ok());
+                sym_dims.push((b.ctx.symbol_id(p.symbol).expect("symbol"), d));
+            }
+            let lookup = |s: SymbolId| sym_dims.iter().find(|x| x.0 == s).and_then(|x| x.1);
+            let mut checks: Vec<Check> = Vec::new();
+            if let (Some(t), Some(e)) = (&self.kinetic, kinetic) {
+                checks.push(("kinetic".into(), t.line, e, Dim::ENERGY, "an energy"));
+            }
+            if let (Some(t), Some(e)) = (&self.potential, potential) {
+                checks.push(("potential".into(), t.line, e, Dim::ENERGY, "an energy"));
+            }
+            if let (Some(t), Some(e)) = (&self.dissipation, dissipation) {
+                checks.push((
+                    "dissipation".into(),
+                    t.line,
+                    e,
+                    Dim::POWER,
+                    "a power (Rayleigh's dissipation function)",
+                ));
+            }
+            for (key, line, i, e) in &direct {
+                let qe = b.ctx.mul(*e, b.coords[*i]);
+                checks.push((
+                    key.clone(),
+                    *line,
+                    qe,
+                    Dim::ENERGY,
+                    "an energy when multiplied by the coordinate",
+                ));
+            }
+            for &(li, e, power) in &load_terms {
+                let (want, what) = if power {
+                    (Dim::POWER, "a power (force · velocity)")
+                } else {
+                    (Dim::ENERGY, "an energy (force · position)")
+                };
+                checks.push((
+                    format!("loads[{}]", li + 1),
+                    self.loads[li].line,
+                    e,
+                    want,
+                    what,
+                ));
+            }
+            for (&i, pm) in mass_index.iter().zip(&masses) {
+                let m = &self.masses[i];
+                checks.push((
+                    format!("masses[{}].mass", i + 1),
+                    m.line,
+                    pm.mass,
+                    Dim::MASS,
+                    "a mass",
+                ));
+                for &x in &pm.position {
+                    checks.push((
+                        format!("masses[{}].position", i + 1),
+                        m.line,
+                        x,
+                        Dim::LENGTH,
+                        "a length",
+                    ));
+                }
+            }
+            for &(i, e) in &prescribed {
+                let c = &self.coordinates[i];
+                if let Some(d) = c.unit.as_deref().and_then(|u| parse_unit(u).ok()) {
+                    checks.push((
+                        format!("prescribed.{}", c.name),
+                        0,
+                        e,
+                        d,
+                        "the unit of the coordinate",
+                    ));
+                }
+            }
+            for (key, line, e, want, what) in checks {
+                match dimension_of(b.ctx, e, &lookup) {
+                    Err(msg) => b.problem(line, &key, format!("inconsistent units: {msg}")),
+                    Ok(Some(d)) if !d.same(want) => b.problem(
+                        line,
+                        &key,
+                        format!(
+                            "inconsistent units: `{}` has units {d}, expected {what} ({want})",
+                            show(b.ctx, e)
+                        ),
+                    ),
+                    _ => {}
+                }
+            }
+        }
+        if !b.problems.is_empty() {
+            b.problems.sort_by_key(|p| p.line.unwrap_or(usize::MAX));
+            return Err(MechError::problems(&self.name, b.problems));
+        }
+        let forces: Vec<ExprId> = forces.into_iter().map(|v| b.ctx.add_many(v)).collect();
+        let mut parameters = b.params;
+        parameters.sort_by(|a, c| a.name.cmp(&c.name));
+        let sys = System {
+            name: self.name.clone(),
+            source: self.source.clone(),
+            coordinates: b.coords,
+            rates,
+            coordinate_units: self.coordinates.iter().map(|c| c.unit.clone()).collect(),
+            kinetic: kinetic.expect("checked"),
+            potential: potential.expect("checked"),
+            dissipation: dissipation.expect("checked"),
+            forces,
+            masses,
+            prescribed,
+            quasi,
+            parameters,
+        };
+        if self.kinetic.is_some() && !sys.masses.is_empty() {
+            check_masses_match_kinetic(ctx, &sys, &mut diff)?;
+        }
+        Ok(sys)
+    }
+}
+
+/// When both `kinetic` and `[[masses]]` are given they must describe the same kinetic energy
+/// (else Olsen's method would derive another system): compared at random states.
+fn check_masses_match_kinetic(
+    ctx: &mut Context,
+    sys: &System,
+    diff: &mut DiffCache,
+) -> Result<(), MechError> {
+    let tm = kinetic_of_masses(ctx, &sys.masses, diff);
+    let mut rng = crate::random::SplitMix64::new(0x5eed);
+    for _ in 0..3 {
+        let vals = sys.random_state(ctx, &mut rng);
+        let r = ctx.eval_many(&[sys.kinetic, tm], &|s| vals.get(s));
+        let Ok(r) = r else { continue };
+        let scale = r[0].abs().max(r[1].abs()).max(1e-300);
+        if (r[0] - r[1]).abs() > 1e-9 * scale {
+            return Err(MechError::problems(
+                &sys.name,
+                vec![Problem {
+                    line: None,
+                    key: "masses".into(),
+                    message: format!(
+                        "the kinetic energy of the point masses ({:.6e} J) differs from `kinetic` ({:.6e} J) at a random state: both must describe the same system (Olsen's method uses the masses)",
+                        r[1], r[0]
+                    ),
+                }],
+            ));
+        }
+    }
+    Ok(())
+}

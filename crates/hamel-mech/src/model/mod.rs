@@ -1,0 +1,148 @@
+//! Mechanical models as data: a TOML file with energies, parameters, loads and point masses.
+//!
+//! ```toml
+//! name = "sprung-pendulum"
+//! source = "Olsen 1999, §3"                  # citation (optional)
+//! description = "..."                        # optional
+//! coordinates = ["r", "theta"]               # or, with units and docs, a table (below)
+//! kinetic = "m*(r'^2 + r^2*theta'^2)/2"      # T(q, q', t); x' is the rate of coordinate x
+//! potential = "k*(r - r0)^2/2 + m*g*r*sin(theta)"  # V(q, t)
+//! dissipation = "c*r'^2/2"                   # Rayleigh's D(q, q', t), a power
+//!
+//! [coordinates]                              # table form: order of the keys is state order
+//! r = { unit = "m", doc = "radial position" }
+//! theta = { unit = "rad" }
+//!
+//! [parameters]
+//! m = { value = 1.0, unit = "kg", doc = "bob mass" }
+//!
+//! [generalized_forces]                       # Q_j given directly (energy / unit of q_j)
+//! r = "F_r"
+//!
+//! [[loads]]                                  # virtual work: Q_j += F · ∂R/∂q_j
+//! force = ["Fx", "0", "0"]
+//! point = ["r*cos(theta)", "r*sin(theta)", "0"]
+//!
+//! [[loads]]                                  # virtual power: Q_j += F · ∂v/∂q'_j, with v any
+//! force = ["Mx", "My", "Mz"]                 # velocity (point velocity, or angular velocity for
+//! velocity = ["p", "q", "r"]                 # a moment) in the frame F is written in
+//!
+//! [[masses]]                                 # inertial positions of point masses: T is formed
+//! mass = "m"                                 # from them when `kinetic` is absent; they enable
+//! position = ["r*cos(theta)", "r*sin(theta)", "0"]   # Olsen's method
+//!
+//! [prescribed]                               # rheonomic constraints q_p = g(t)
+//! theta = "Omega*t"
+//!
+//! [quasi]                                    # quasi-velocities (Boltzmann–Hamel), passed on
+//! w1 = "theta'"
+//! ```
+//!
+//! Every expression may use the coordinates, their rates (`x'`), the declared parameters and
+//! time `t`; prescribed motions may introduce new symbols, which become parameters without a
+//! value (set them with `--set`). If any coordinate has a unit, every energy, dissipation
+//! function, generalised force, load, mass and position is checked for consistent units.
+//! When both `kinetic` and `[[masses]]` are given they must agree (checked numerically).
+//!
+//! Problems are collected and reported together, each with its key and line.
+
+mod build;
+mod reader;
+pub mod units;
+
+pub use crate::error::{MechError, ModelProblems, Problem};
+pub use crate::system::{Parameter, PointMass, System};
+
+/// An expression given as text, with the line it is on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Text {
+    pub text: String,
+    /// 1-based line in the model file (0 when not from a file).
+    pub line: usize,
+}
+
+impl Text {
+    pub fn new(text: &str) -> Text {
+        Text {
+            text: text.to_string(),
+            line: 0,
+        }
+    }
+}
+
+/// A generalised coordinate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoordinateSpec {
+    pub name: String,
+    /// SI unit string (`m`, `rad`), if given.
+    pub unit: Option<String>,
+    pub doc: Option<String>,
+}
+
+/// A parameter with its value (SI), unit and meaning.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParameterSpec {
+    pub name: String,
+    pub value: Option<f64>,
+    pub unit: Option<String>,
+    pub doc: Option<String>,
+    pub line: usize,
+}
+
+/// A force applied through virtual work (`point`) or virtual power (`velocity`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadSpec {
+    /// Force (or moment) components, in the frame of `point` / `velocity`.
+    pub force: Vec<String>,
+    /// Inertial position of the point of application (virtual work: `Q_j = F·∂R/∂q_j`).
+    pub point: Option<Vec<String>>,
+    /// A velocity in the frame of `force` (virtual power: `Q_j = F·∂v/∂q'_j`).
+    pub velocity: Option<Vec<String>>,
+    pub doc: Option<String>,
+    pub line: usize,
+}
+
+/// A point mass and its inertial position.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MassSpec {
+    pub mass: String,
+    pub position: Vec<String>,
+    pub doc: Option<String>,
+    pub line: usize,
+}
+
+/// A mechanical model as read from TOML (expressions still text).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    pub name: String,
+    /// Citation.
+    pub source: Option<String>,
+    pub description: Option<String>,
+    pub coordinates: Vec<CoordinateSpec>,
+    /// Line of the coordinates key.
+    pub coordinates_line: usize,
+    /// Kinetic energy `T(q, q', t)`, J.
+    pub kinetic: Option<Text>,
+    /// Potential energy `V(q, t)`, J.
+    pub potential: Option<Text>,
+    /// Rayleigh dissipation function `D(q, q', t)`, W.
+    pub dissipation: Option<Text>,
+    pub parameters: Vec<ParameterSpec>,
+    /// Generalised forces given directly: coordinate name → `Q`.
+    pub generalized_forces: Vec<(String, Text)>,
+    pub loads: Vec<LoadSpec>,
+    pub masses: Vec<MassSpec>,
+    /// Prescribed motions: coordinate name → `g(t)`.
+    pub prescribed: Vec<(String, Text)>,
+    /// Quasi-velocities: name → linear expression in the rates (for Boltzmann–Hamel).
+    pub quasi: Vec<(String, String)>,
+}
+
+/// Options for [`Model::build`].
+#[derive(Clone, Debug, Default)]
+pub struct BuildOptions {
+    /// Parameter values overriding the file's (`--set name=value`).
+    pub set: Vec<(String, f64)>,
+    /// Extra prescribed motions (`--prescribe 'theta=Omega*t'`), added to the file's.
+    pub prescribe: Vec<(String, String)>,
+}

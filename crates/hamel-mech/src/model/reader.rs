@@ -1,0 +1,386 @@
+//! Reading a model file: the TOML format (serde), every unknown key listed at once, lines.
+
+use super::{CoordinateSpec, LoadSpec, MassSpec, Model, ParameterSpec, Text};
+use crate::error::{MechError, Problem};
+use serde::de::{Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::Deserialize;
+use std::fmt;
+use toml::Spanned;
+
+/// A map that keeps the order of the file's keys.
+#[derive(Debug)]
+struct Ordered<V>(Vec<(String, V)>);
+
+impl<V> Default for Ordered<V> {
+    fn default() -> Self {
+        Ordered(Vec::new())
+    }
+}
+
+impl<'de, V: Deserialize<'de>> Deserialize<'de> for Ordered<V> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Vis<V>(std::marker::PhantomData<V>);
+        impl<'de, V: Deserialize<'de>> Visitor<'de> for Vis<V> {
+            type Value = Ordered<V>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a table")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<Self::Value, A::Error> {
+                let mut v = Vec::new();
+                while let Some((k, val)) = m.next_entry::<String, V>()? {
+                    v.push((k, val));
+                }
+                Ok(Ordered(v))
+            }
+        }
+        d.deserialize_map(Vis(std::marker::PhantomData))
+    }
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct CoordFields {
+    #[serde(default)]
+    unit: Option<String>,
+    #[serde(default)]
+    doc: Option<String>,
+}
+
+/// `coordinates = ["r", "theta"]` or a `[coordinates]` table of `{ unit, doc }`.
+#[derive(Debug)]
+struct Coords(Vec<(String, CoordFields)>);
+
+impl<'de> Deserialize<'de> for Coords {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Vis;
+        impl<'de> Visitor<'de> for Vis {
+            type Value = Coords;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(
+                    "an array of coordinate names or a table `name = { unit = \"m\", doc = \"...\" }`",
+                )
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut s: A) -> Result<Coords, A::Error> {
+                let mut v = Vec::new();
+                while let Some(n) = s.next_element::<String>()? {
+                    v.push((n, CoordFields::default()));
+                }
+                Ok(Coords(v))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<Coords, A::Error> {
+                let mut v = Vec::new();
+                while let Some((k, val)) = m.next_entry::<String, CoordFields>()? {
+                    v.push((k, val));
+                }
+                Ok(Coords(v))
+            }
+        }
+        d.deserialize_any(Vis)
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParamFields {
+    #[serde(default)]
+    value: Option<f64>,
+    #[serde(default)]
+    unit: Option<String>,
+    #[serde(default)]
+    doc: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LoadFields {
+    force: Vec<String>,
+    #[serde(default)]
+    point: Option<Vec<String>>,
+    #[serde(default)]
+    velocity: Option<Vec<String>>,
+    #[serde(default)]
+    doc: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MassFields {
+    mass: String,
+    position: Vec<String>,
+    #[serde(default)]
+    doc: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelFile {
+    name: String,
+    #[serde(default)]
+    source: Option<String>,
+    #[serde(default)]
+    description: Option<String>,
+    coordinates: Spanned<Coords>,
+    #[serde(default)]
+    kinetic: Option<Spanned<String>>,
+    #[serde(default)]
+    potential: Option<Spanned<String>>,
+    #[serde(default)]
+    dissipation: Option<Spanned<String>>,
+    #[serde(default)]
+    parameters: Ordered<Spanned<ParamFields>>,
+    #[serde(default)]
+    generalized_forces: Ordered<Spanned<String>>,
+    #[serde(default)]
+    loads: Vec<Spanned<LoadFields>>,
+    #[serde(default)]
+    masses: Vec<Spanned<MassFields>>,
+    #[serde(default)]
+    prescribed: Ordered<Spanned<String>>,
+    #[serde(default)]
+    quasi: Ordered<Spanned<String>>,
+}
+
+fn line_of(src: &str, byte: usize) -> usize {
+    src[..byte.min(src.len())].matches('\n').count() + 1
+}
+
+/// The known keys of each table, for the list of all unknown keys.
+fn known_keys(section: &str) -> &'static [&'static str] {
+    match section {
+        "" => &[
+            "name",
+            "source",
+            "description",
+            "coordinates",
+            "kinetic",
+            "potential",
+            "dissipation",
+            "parameters",
+            "generalized_forces",
+            "loads",
+            "masses",
+            "prescribed",
+            "quasi",
+        ],
+        "parameter" => &["value", "unit", "doc"],
+        "coordinate" => &["unit", "doc"],
+        "loads" => &["force", "point", "velocity", "doc"],
+        "masses" => &["mass", "position", "doc"],
+        _ => &[],
+    }
+}
+
+/// The 1-based line of `key = ...`, searched under the header `[table]` / `[[table]]` (`None`:
+/// the top level), else the first line where `key =` occurs (inline tables).
+fn find_key_line(src: &str, table: Option<&str>, key: &str) -> Option<usize> {
+    let mut in_table = table.is_none();
+    for (i, line) in src.lines().enumerate() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            let h = l.trim_start_matches('[').trim_end_matches(']').trim();
+            if table.is_none() && h == key {
+                return Some(i + 1);
+            }
+            in_table = table == Some(h);
+            continue;
+        }
+        if in_table {
+            if let Some(rest) = l.strip_prefix(key) {
+                if rest.trim_start().starts_with('=') {
+                    return Some(i + 1);
+                }
+            }
+        }
+    }
+    let pat = format!("{key} =");
+    let pat2 = format!("{key}=");
+    src.lines()
+        .position(|l| l.contains(&pat) || l.contains(&pat2))
+        .map(|i| i + 1)
+}
+
+/// Walk the TOML tree and list every key the format does not know.
+fn unknown_keys(src: &str, root: &toml::Table) -> Vec<Problem> {
+    let mut out = Vec::new();
+    let mut check = |tbl: &toml::Table, section: &str, path: &str, header: Option<&str>| {
+        for k in tbl.keys() {
+            if !known_keys(section).contains(&k.as_str()) {
+                out.push(Problem {
+                    line: find_key_line(src, header, k),
+                    key: if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    },
+                    message: format!(
+                        "unknown key `{k}` (expected one of: {})",
+                        known_keys(section).join(", ")
+                    ),
+                });
+            }
+        }
+    };
+    check(root, "", "", None);
+    if let Some(toml::Value::Table(ps)) = root.get("parameters") {
+        for (name, v) in ps {
+            if let toml::Value::Table(t) = v {
+                check(t, "parameter", &format!("parameters.{name}"), None);
+            }
+        }
+    }
+    if let Some(toml::Value::Table(cs)) = root.get("coordinates") {
+        for (name, v) in cs {
+            if let toml::Value::Table(t) = v {
+                check(t, "coordinate", &format!("coordinates.{name}"), None);
+            }
+        }
+    }
+    for arr in ["loads", "masses"] {
+        if let Some(toml::Value::Array(items)) = root.get(arr) {
+            for (i, v) in items.iter().enumerate() {
+                if let toml::Value::Table(t) = v {
+                    check(t, arr, &format!("{arr}[{}]", i + 1), Some(arr));
+                }
+            }
+        }
+    }
+    out
+}
+
+impl Model {
+    /// Read a model from TOML text. `origin` (a path or built-in name) names it in errors.
+    /// Unknown keys are all listed at once; other structural errors (syntax, a wrong type, a
+    /// missing required key) are toml's message with the line.
+    pub fn from_toml(src: &str, origin: &str) -> Result<Model, MechError> {
+        let file: ModelFile = match toml::from_str(src) {
+            Ok(f) => f,
+            Err(e) => {
+                let mut problems = match toml::from_str::<toml::Table>(src) {
+                    Ok(root) => unknown_keys(src, &root),
+                    Err(_) => Vec::new(),
+                };
+                if problems.is_empty() {
+                    problems.push(Problem {
+                        line: e.span().map(|s| line_of(src, s.start)),
+                        key: "(file)".into(),
+                        message: e.message().trim().to_string(),
+                    });
+                }
+                return Err(MechError::problems(origin, problems));
+            }
+        };
+        let coordinates_line = line_of(src, file.coordinates.span().start);
+        let coordinates = file
+            .coordinates
+            .into_inner()
+            .0
+            .into_iter()
+            .map(|(name, f)| CoordinateSpec {
+                name,
+                unit: f.unit,
+                doc: f.doc,
+            })
+            .collect();
+        let text = |s: Spanned<String>| Text {
+            line: line_of(src, s.span().start),
+            text: s.into_inner(),
+        };
+        Ok(Model {
+            name: file.name,
+            source: file.source,
+            description: file.description,
+            coordinates,
+            coordinates_line,
+            kinetic: file.kinetic.map(text),
+            potential: file.potential.map(text),
+            dissipation: file.dissipation.map(text),
+            parameters: file
+                .parameters
+                .0
+                .into_iter()
+                .map(|(name, p)| {
+                    let line = line_of(src, p.span().start);
+                    let p = p.into_inner();
+                    ParameterSpec {
+                        name,
+                        value: p.value,
+                        unit: p.unit,
+                        doc: p.doc,
+                        line,
+                    }
+                })
+                .collect(),
+            generalized_forces: file
+                .generalized_forces
+                .0
+                .into_iter()
+                .map(|(k, v)| (k, text(v)))
+                .collect(),
+            loads: file
+                .loads
+                .into_iter()
+                .map(|l| {
+                    let line = line_of(src, l.span().start);
+                    let l = l.into_inner();
+                    LoadSpec {
+                        force: l.force,
+                        point: l.point,
+                        velocity: l.velocity,
+                        doc: l.doc,
+                        line,
+                    }
+                })
+                .collect(),
+            masses: file
+                .masses
+                .into_iter()
+                .map(|m| {
+                    let line = line_of(src, m.span().start);
+                    let m = m.into_inner();
+                    MassSpec {
+                        mass: m.mass,
+                        position: m.position,
+                        doc: m.doc,
+                        line,
+                    }
+                })
+                .collect(),
+            prescribed: file
+                .prescribed
+                .0
+                .into_iter()
+                .map(|(k, v)| (k, text(v)))
+                .collect(),
+            quasi: file
+                .quasi
+                .0
+                .into_iter()
+                .map(|(k, v)| (k, v.into_inner()))
+                .collect(),
+        })
+    }
+
+    /// Read a model file from disk.
+    pub fn from_path(path: &std::path::Path) -> Result<Model, MechError> {
+        let origin = path.display().to_string();
+        let src = std::fs::read_to_string(path).map_err(|e| {
+            MechError::problems(
+                &origin,
+                vec![Problem {
+                    line: None,
+                    key: "(file)".into(),
+                    message: format!("cannot read the model file: {e}"),
+                }],
+            )
+        })?;
+        Model::from_toml(&src, &origin)
+    }
+
+    pub(super) fn coordinate_names(&self) -> String {
+        self.coordinates
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
