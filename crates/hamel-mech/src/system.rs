@@ -1,5 +1,6 @@
 //! The built model: every expression parsed and checked, the input of every derivation method.
 
+use crate::model::units::Dim;
 use crate::random::SplitMix64;
 use hamel_sym::expr::FxMap;
 use hamel_sym::{Context, ExprId, SymbolId};
@@ -9,9 +10,15 @@ use hamel_sym::{Context, ExprId, SymbolId};
 pub struct Parameter {
     pub symbol: ExprId,
     pub name: String,
-    /// Value in SI units (`None`: introduced by a prescription and not set).
+    /// Value in SI units (`None`: introduced by a prescription and not set). A value given in
+    /// the model file in another unit (`50 km/h`) is converted at build.
     pub value: Option<f64>,
+    /// The SI unit `value` is in (`m/s` for a parameter declared in `km/h`), if declared.
     pub unit: Option<String>,
+    /// The unit as written in the model file (`km/h`), if declared.
+    pub given_unit: Option<String>,
+    /// The dimension of the declared unit.
+    pub dim: Option<Dim>,
     pub doc: Option<String>,
 }
 
@@ -31,8 +38,13 @@ pub struct System {
     pub coordinates: Vec<ExprId>,
     /// Their rates `q'`.
     pub rates: Vec<ExprId>,
-    /// Coordinate units, where given.
+    /// The SI unit of each coordinate (the unit of the state), where a unit is declared
+    /// (`rad` for a coordinate declared in `deg`).
     pub coordinate_units: Vec<Option<String>>,
+    /// Coordinate units as written in the model file.
+    pub coordinate_given_units: Vec<Option<String>>,
+    /// Coordinate docs.
+    pub coordinate_docs: Vec<Option<String>>,
     /// `T(q, q', t)` (from `kinetic`, or formed from the point masses).
     pub kinetic: ExprId,
     /// `V(q, t)`.
@@ -95,5 +107,97 @@ impl System {
             m.insert(s, p.value.unwrap_or_else(|| rng.uniform(0.5, 1.5)));
         }
         StateValues(m)
+    }
+}
+
+impl System {
+    /// The SI unit of a state variable or parameter by name: a parameter, a coordinate, or a
+    /// coordinate rate `x'` (the coordinate's unit per second). `None` when no unit is
+    /// declared or the name is unknown.
+    pub fn unit_of(&self, ctx: &Context, name: &str) -> Option<String> {
+        self.declared_dim(ctx, name)
+            .map(|(d, _)| d.si_string())
+            .and_then(|si| {
+                // prefer the readable SI names (`N*m/rad`) where the file gives them
+                if let Some(p) = self.parameter(name) {
+                    return p.unit.clone().or(Some(si));
+                }
+                match self.coordinate_index(ctx, name) {
+                    Some(i) => self.coordinate_units[i].clone().or(Some(si)),
+                    None => Some(si),
+                }
+            })
+    }
+
+    /// The declared unit of a parameter, coordinate or coordinate rate: its dimension and the
+    /// unit text to read bare numbers in.
+    fn declared_dim(&self, ctx: &Context, name: &str) -> Option<(Dim, String)> {
+        if let Some(p) = self.parameter(name) {
+            let u = p.given_unit.as_deref()?;
+            return Some((p.dim?, u.to_string()));
+        }
+        let (base, rate) = match name.strip_suffix('\'') {
+            Some(b) => (b, true),
+            None => (name, false),
+        };
+        let i = self.coordinate_index(ctx, base)?;
+        let u = self.coordinate_given_units[i].as_deref()?;
+        let unit = crate::model::units::parse_unit(u).ok()?;
+        if rate {
+            let text = if u.contains('/') {
+                format!("({u})/s")
+            } else {
+                format!("{u}/s")
+            };
+            Some((unit.dim.per(Dim::TIME), text))
+        } else {
+            Some((unit.dim, u.to_string()))
+        }
+    }
+
+    /// A value typed as `VALUE` or `VALUE UNIT` for the parameter, coordinate or coordinate
+    /// rate `name` (`--set U=50 km/h`, `--initial theta=5 deg`, `theta'=10 deg/s`), in SI. A
+    /// bare number is in the unit declared in the model file; a given unit must have the
+    /// declared dimension (see [`crate::units::quantity_to_si`]).
+    pub fn quantity_to_si(&self, ctx: &Context, name: &str, text: &str) -> Result<f64, String> {
+        let (declared, what) = self.declared_for_input(ctx, name)?;
+        crate::model::units::quantity_to_si(text, declared.as_deref(), &what)
+    }
+
+    /// [`System::quantity_to_si`] for a value already split from its unit (`unit = None`: a
+    /// bare number, in the declared unit).
+    pub fn value_to_si(
+        &self,
+        ctx: &Context,
+        name: &str,
+        value: f64,
+        unit: Option<&str>,
+    ) -> Result<f64, String> {
+        let (declared, what) = self.declared_for_input(ctx, name)?;
+        crate::model::units::value_to_si(value, unit, declared.as_deref(), &what)
+    }
+
+    fn declared_for_input(
+        &self,
+        ctx: &Context,
+        name: &str,
+    ) -> Result<(Option<String>, String), String> {
+        let known = self.parameter(name).is_some() || {
+            let base = name.strip_suffix('\'').unwrap_or(name);
+            self.coordinate_index(ctx, base).is_some()
+        };
+        if !known {
+            return Err(format!(
+                "`{name}` is not a parameter, coordinate or coordinate rate of `{}`",
+                self.name
+            ));
+        }
+        let declared = self.declared_dim(ctx, name).map(|x| x.1);
+        let what = if self.parameter(name).is_some() {
+            format!("parameter `{name}`")
+        } else {
+            format!("`{name}`")
+        };
+        Ok((declared, what))
     }
 }

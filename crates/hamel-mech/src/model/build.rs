@@ -1,7 +1,7 @@
 //! Building the symbolic [`System`] from a [`Model`]: parse and check every expression (symbols,
 //! units), form the generalised forces of the loads and the kinetic energy of the point masses.
 
-use super::units::{dimension_of, parse_unit, show, Dim};
+use super::units::{dimension_of, parse_unit, show, to_si, Dim, Unit};
 use super::{BuildOptions, Model, Text};
 use crate::error::{MechError, Problem};
 use crate::system::{Parameter, PointMass, System};
@@ -190,6 +190,8 @@ impl Model {
             introduced: Vec::new(),
         };
         let cl = self.coordinates_line;
+        // the parsed unit of each coordinate (`None`: not given or not valid)
+        let mut coord_units: Vec<Option<Unit>> = Vec::new();
         // Coordinates first, so that `x'` is the rate of a declared coordinate.
         if self.coordinates.is_empty() {
             b.problem(cl, "coordinates", "no coordinates given".into());
@@ -213,15 +215,21 @@ impl Model {
                 continue;
             }
             b.coords.push(e);
-            if let Some(u) = &c.unit {
-                if let Err(msg) = parse_unit(u) {
-                    b.problem(
-                        cl,
-                        &format!("coordinates.{}", c.name),
-                        format!("bad unit: {msg}"),
-                    );
-                }
-            }
+            let unit = match &c.unit {
+                None => None,
+                Some(u) => match parse_unit(u) {
+                    Ok(u) => Some(u),
+                    Err(msg) => {
+                        b.problem(
+                            cl,
+                            &format!("coordinates.{}", c.name),
+                            format!("bad unit: {msg}"),
+                        );
+                        None
+                    }
+                },
+            };
+            coord_units.push(unit);
         }
         let rates: Vec<ExprId> = b
             .coords
@@ -251,13 +259,24 @@ impl Model {
                 );
                 continue;
             }
+            let unit = match &p.unit {
+                None => None,
+                Some(u) => match parse_unit(u) {
+                    Ok(u) => Some(u),
+                    Err(msg) => {
+                        b.problem(p.line, &key, format!("bad unit: {msg}"));
+                        None
+                    }
+                },
+            };
+            // the file's value is in its unit; `--set` values are SI
             let value = opts
                 .set
                 .iter()
                 .rev()
                 .find(|(n, _)| *n == p.name)
                 .map(|x| x.1)
-                .or(p.value);
+                .or(p.value.map(|v| unit.as_ref().map_or(v, |u| to_si(v, u))));
             if value.is_none() {
                 b.problem(
                     p.line,
@@ -268,17 +287,14 @@ impl Model {
                     ),
                 );
             }
-            if let Some(u) = &p.unit {
-                if let Err(msg) = parse_unit(u) {
-                    b.problem(p.line, &key, format!("bad unit: {msg}"));
-                }
-            }
             let symbol = b.ctx.symbol(&p.name);
             b.params.push(Parameter {
                 symbol,
                 name: p.name.clone(),
                 value,
-                unit: p.unit.clone(),
+                unit: unit.as_ref().map(|u| u.si.clone()),
+                given_unit: p.unit.clone(),
+                dim: unit.as_ref().map(|u| u.dim),
                 doc: p.doc.clone(),
             });
         }
@@ -446,6 +462,8 @@ impl Model {
                 symbol: e,
                 name,
                 value,
+                dim: unit.as_ref().map(|_| Dim::NONE),
+                given_unit: unit.clone(),
                 unit,
                 doc: Some(doc.into()),
             });
@@ -470,8 +488,8 @@ impl Model {
         if self.coordinates.iter().any(|c| c.unit.is_some()) {
             let t_sym = b.ctx.symbol_id(b.ctx.time()).expect("t");
             let mut sym_dims: Vec<(SymbolId, Option<Dim>)> = vec![(t_sym, Some(Dim::TIME))];
-            for (i, c) in self.coordinates.iter().enumerate() {
-                let d = c.unit.as_deref().and_then(|u| parse_unit(u).ok());
+            for (i, u) in coord_units.iter().enumerate() {
+                let d = u.as_ref().map(|u| u.dim);
                 sym_dims.push((b.ctx.symbol_id(b.coords[i]).expect("symbol"), d));
                 sym_dims.push((
                     b.ctx.symbol_id(rates[i]).expect("symbol"),
@@ -479,8 +497,7 @@ impl Model {
                 ));
             }
             for p in &b.params {
-                let d = p.unit.as_deref().and_then(|u| parse_unit(u).ok());
-                sym_dims.push((b.ctx.symbol_id(p.symbol).expect("symbol"), d));
+                sym_dims.push((b.ctx.symbol_id(p.symbol).expect("symbol"), p.dim));
             }
             let lookup = |s: SymbolId| sym_dims.iter().find(|x| x.0 == s).and_then(|x| x.1);
             let mut checks: Vec<Check> = Vec::new();
@@ -544,7 +561,7 @@ impl Model {
             }
             for &(i, e) in &prescribed {
                 let c = &self.coordinates[i];
-                if let Some(d) = c.unit.as_deref().and_then(|u| parse_unit(u).ok()) {
+                if let Some(d) = coord_units.get(i).and_then(|u| u.as_ref()).map(|u| u.dim) {
                     checks.push((
                         format!("prescribed.{}", c.name),
                         0,
@@ -581,7 +598,12 @@ impl Model {
             source: self.source.clone(),
             coordinates: b.coords,
             rates,
-            coordinate_units: self.coordinates.iter().map(|c| c.unit.clone()).collect(),
+            coordinate_units: coord_units
+                .iter()
+                .map(|u| u.as_ref().map(|u| u.si.clone()))
+                .collect(),
+            coordinate_given_units: self.coordinates.iter().map(|c| c.unit.clone()).collect(),
+            coordinate_docs: self.coordinates.iter().map(|c| c.doc.clone()).collect(),
             kinetic: kinetic.expect("checked"),
             potential: potential.expect("checked"),
             dissipation: dissipation.expect("checked"),

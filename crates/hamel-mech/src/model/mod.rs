@@ -141,8 +141,44 @@ pub struct Model {
 /// Options for [`Model::build`].
 #[derive(Clone, Debug, Default)]
 pub struct BuildOptions {
-    /// Parameter values overriding the file's (`--set name=value`).
+    /// Parameter values overriding the file's (`--set name=value`), in SI: convert typed
+    /// quantities (`50 km/h`, or a bare number in the declared unit) with
+    /// [`Model::parameter_to_si`].
     pub set: Vec<(String, f64)>,
     /// Extra prescribed motions (`--prescribe 'theta=Omega*t'`), added to the file's.
     pub prescribe: Vec<(String, String)>,
+}
+
+impl Model {
+    /// A value typed as `VALUE` or `VALUE UNIT` for parameter `name` (`--set U=50 km/h`), in SI:
+    /// a bare number is in the unit declared in the file (like the file's own `value`); a
+    /// given unit must have the declared dimension. Unknown names are an error listing the
+    /// parameters.
+    pub fn parameter_to_si(&self, name: &str, text: &str) -> Result<f64, String> {
+        let p = self.parameter_spec(name)?;
+        units::quantity_to_si(text, p.unit.as_deref(), &format!("parameter `{name}`"))
+    }
+
+    /// [`Model::parameter_to_si`] for a value already split from its unit (`unit = None`: a
+    /// bare number, in the declared unit).
+    pub fn parameter_value_to_si(
+        &self,
+        name: &str,
+        value: f64,
+        unit: Option<&str>,
+    ) -> Result<f64, String> {
+        let p = self.parameter_spec(name)?;
+        units::value_to_si(value, unit, p.unit.as_deref(), &format!("parameter `{name}`"))
+    }
+
+    fn parameter_spec(&self, name: &str) -> Result<&ParameterSpec, String> {
+        self.parameters.iter().find(|p| p.name == name).ok_or_else(|| {
+            let names: Vec<&str> = self.parameters.iter().map(|p| p.name.as_str()).collect();
+            format!(
+                "`{name}` is not a parameter of `{}` (parameters: {})",
+                self.name,
+                names.join(", ")
+            )
+        })
+    }
 }

@@ -1,48 +1,100 @@
-//! SI units as dimension exponents, and dimensional analysis of model expressions.
+//! Units: dimensions, conversion to SI, and dimensional analysis of model expressions.
 //!
-//! A unit string is a product of SI units with integer (or rational `^(1/2)`) powers and at most
-//! one `/` (everything after it is in the denominator): `kg`, `N/m`, `kg*m^2`, `m/s^2`,
-//! `N*m/rad`, `1` (dimensionless). Known units: `kg g m mm cm km s ms min h rad deg Hz N kN J W Pa`
-//! (prefixes only where listed; scale factors are ignored: only the dimension is checked).
-//! `rad` and `deg` are dimensionless.
+//! A unit string is a product of units with integer (or rational `^(1/2)`) powers, separated by
+//! `*`, `.` or spaces, and at most one `/` (everything after it is in the denominator): `kg`,
+//! `N/m`, `kg*m^2`, `m/s^2`, `N m/deg`, `lbf/ft^2`, `kg/(m*s)`, `1` (dimensionless). Every
+//! unit listed in [`UNITS`] converts to SI by its factor ([`Unit::scale_to_si`]); anything
+//! else is refused. Angles (`rad`, `deg`) are dimensionless, but `deg` converts (`π/180`).
+//! Temperatures are absolute (`K`); offset scales (°C, °F) are refused, since a factor cannot
+//! convert them.
 
 use hamel_sym::{Context, ExprId, Node, SymbolId};
 
-/// Exponents of mass (kg), length (m) and time (s).
+/// Exponents of mass (kg), length (m), time (s) and temperature (K).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Dim(pub [f64; 3]);
+pub struct Dim(pub [f64; 4]);
 
 impl Dim {
-    pub const NONE: Dim = Dim([0.0, 0.0, 0.0]);
+    pub const NONE: Dim = Dim([0.0, 0.0, 0.0, 0.0]);
     /// kg m² s⁻² (joule).
-    pub const ENERGY: Dim = Dim([1.0, 2.0, -2.0]);
+    pub const ENERGY: Dim = Dim([1.0, 2.0, -2.0, 0.0]);
     /// kg m² s⁻³ (watt): the unit of Rayleigh's dissipation function.
-    pub const POWER: Dim = Dim([1.0, 2.0, -3.0]);
+    pub const POWER: Dim = Dim([1.0, 2.0, -3.0, 0.0]);
     /// s.
-    pub const TIME: Dim = Dim([0.0, 0.0, 1.0]);
+    pub const TIME: Dim = Dim([0.0, 0.0, 1.0, 0.0]);
     /// kg.
-    pub const MASS: Dim = Dim([1.0, 0.0, 0.0]);
+    pub const MASS: Dim = Dim([1.0, 0.0, 0.0, 0.0]);
     /// m.
-    pub const LENGTH: Dim = Dim([0.0, 1.0, 0.0]);
+    pub const LENGTH: Dim = Dim([0.0, 1.0, 0.0, 0.0]);
+    /// kg m s⁻² (newton).
+    pub const FORCE: Dim = Dim([1.0, 1.0, -2.0, 0.0]);
+    /// kg m⁻¹ s⁻² (pascal).
+    pub const PRESSURE: Dim = Dim([1.0, -1.0, -2.0, 0.0]);
+    /// m s⁻¹.
+    pub const SPEED: Dim = Dim([0.0, 1.0, -1.0, 0.0]);
+    /// K.
+    pub const TEMPERATURE: Dim = Dim([0.0, 0.0, 0.0, 1.0]);
 
     pub fn times(self, o: Dim) -> Dim {
-        Dim([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
+        Dim(std::array::from_fn(|i| self.0[i] + o.0[i]))
     }
     pub fn per(self, o: Dim) -> Dim {
         self.times(o.powf(-1.0))
     }
     pub fn powf(self, p: f64) -> Dim {
-        Dim([self.0[0] * p, self.0[1] * p, self.0[2] * p])
+        Dim(self.0.map(|e| e * p))
     }
     pub fn same(self, o: Dim) -> bool {
-        (0..3).all(|i| (self.0[i] - o.0[i]).abs() < 1e-9)
+        (0..4).all(|i| (self.0[i] - o.0[i]).abs() < 1e-9)
+    }
+    /// The SI base units of this dimension, `kg*m^2/s^2` style (`1` when dimensionless).
+    pub fn si_string(self) -> String {
+        let names = ["kg", "m", "s", "K"];
+        let mut num = Vec::new();
+        let mut den = Vec::new();
+        for (i, u) in names.iter().enumerate() {
+            let e = self.0[i];
+            if e.abs() < 1e-9 {
+                continue;
+            }
+            let (list, e) = if e > 0.0 {
+                (&mut num, e)
+            } else {
+                (&mut den, -e)
+            };
+            list.push(power_text(u, e));
+        }
+        match (num.is_empty(), den.is_empty()) {
+            (true, true) => "1".into(),
+            (false, true) => num.join("*"),
+            (true, false) => format!("1/{}", paren(&den)),
+            (false, false) => format!("{}/{}", num.join("*"), paren(&den)),
+        }
+    }
+}
+
+fn power_text(u: &str, e: f64) -> String {
+    if (e - 1.0).abs() < 1e-9 {
+        u.to_string()
+    } else if (e - e.round()).abs() < 1e-9 {
+        format!("{u}^{}", e.round() as i64)
+    } else {
+        format!("{u}^({e})")
+    }
+}
+
+fn paren(parts: &[String]) -> String {
+    if parts.len() == 1 {
+        parts[0].clone()
+    } else {
+        format!("({})", parts.join("*"))
     }
 }
 
 impl std::fmt::Display for Dim {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut parts = Vec::new();
-        for (i, u) in ["kg", "m", "s"].iter().enumerate() {
+        for (i, u) in ["kg", "m", "s", "K"].iter().enumerate() {
             let e = self.0[i];
             if e.abs() < 1e-9 {
                 continue;
@@ -63,19 +115,133 @@ impl std::fmt::Display for Dim {
     }
 }
 
-fn base_unit(name: &str) -> Option<Dim> {
-    Some(match name {
-        "kg" | "g" => Dim::MASS,
-        "m" | "mm" | "cm" | "km" => Dim::LENGTH,
-        "s" | "ms" | "min" | "h" => Dim::TIME,
-        "rad" | "deg" | "1" => Dim::NONE,
-        "Hz" => Dim([0.0, 0.0, -1.0]),
-        "N" | "kN" => Dim([1.0, 1.0, -2.0]),
-        "J" => Dim::ENERGY,
-        "W" => Dim::POWER,
-        "Pa" => Dim([1.0, -1.0, -2.0]),
-        _ => return None,
-    })
+/// One known unit: its name, dimension, factor to SI and the SI unit it converts to.
+#[derive(Clone, Copy, Debug)]
+pub struct KnownUnit {
+    /// As written in a unit string.
+    pub name: &'static str,
+    pub dim: Dim,
+    /// `value_in_SI = value × scale_to_si`.
+    pub scale_to_si: f64,
+    /// The SI unit of the same kind (`m` for `ft`, `rad` for `deg`, `Pa` for `psi`).
+    pub si_name: &'static str,
+    /// What it is, for the reference.
+    pub what: &'static str,
+}
+
+const LB: f64 = 0.453_592_37; // kg, exact (international pound, 1959)
+const FT: f64 = 0.3048; // m, exact (international foot, 1959)
+const G0: f64 = 9.806_65; // m/s², standard gravity, exact (CGPM 1901)
+const LBF: f64 = LB * G0; // N: 4.4482216152605
+const NMI: f64 = 1852.0; // m, exact
+
+const fn u(
+    name: &'static str,
+    dim: Dim,
+    scale_to_si: f64,
+    si_name: &'static str,
+    what: &'static str,
+) -> KnownUnit {
+    KnownUnit {
+        name,
+        dim,
+        scale_to_si,
+        si_name,
+        what,
+    }
+}
+
+/// Every unit a unit string may use. Exact factors from the definitions (NIST SP 811, 2008,
+/// Appendix B): `in` = 0.0254 m, `ft` = 0.3048 m, `mi` = 1609.344 m, `nmi` = 1852 m,
+/// `lb` = 0.45359237 kg, `lbf` = lb × 9.80665 m/s², `slug` = lbf·s²/ft, `psi` = lbf/in²,
+/// `psf` = lbf/ft², `kt` = nmi/h.
+pub const UNITS: &[KnownUnit] = &[
+    u("1", Dim::NONE, 1.0, "1", "dimensionless"),
+    u("kg", Dim::MASS, 1.0, "kg", "kilogram"),
+    u("g", Dim::MASS, 1e-3, "kg", "gram"),
+    u("lb", Dim::MASS, LB, "kg", "pound (mass)"),
+    u("slug", Dim::MASS, LBF / FT, "kg", "slug (lbf s^2/ft)"),
+    u("m", Dim::LENGTH, 1.0, "m", "metre"),
+    u("mm", Dim::LENGTH, 1e-3, "m", "millimetre"),
+    u("cm", Dim::LENGTH, 1e-2, "m", "centimetre"),
+    u("km", Dim::LENGTH, 1e3, "m", "kilometre"),
+    u("in", Dim::LENGTH, 0.0254, "m", "inch"),
+    u("ft", Dim::LENGTH, FT, "m", "foot"),
+    u("mi", Dim::LENGTH, 1609.344, "m", "statute mile"),
+    u("nmi", Dim::LENGTH, NMI, "m", "nautical mile"),
+    u("s", Dim::TIME, 1.0, "s", "second"),
+    u("ms", Dim::TIME, 1e-3, "s", "millisecond"),
+    u("min", Dim::TIME, 60.0, "s", "minute"),
+    u("h", Dim::TIME, 3600.0, "s", "hour"),
+    u("rad", Dim::NONE, 1.0, "rad", "radian"),
+    u(
+        "deg",
+        Dim::NONE,
+        std::f64::consts::PI / 180.0,
+        "rad",
+        "degree",
+    ),
+    u("Hz", Dim([0.0, 0.0, -1.0, 0.0]), 1.0, "Hz", "hertz (1/s)"),
+    u("N", Dim::FORCE, 1.0, "N", "newton"),
+    u("kN", Dim::FORCE, 1e3, "N", "kilonewton"),
+    u("lbf", Dim::FORCE, LBF, "N", "pound-force"),
+    u("Pa", Dim::PRESSURE, 1.0, "Pa", "pascal"),
+    u("kPa", Dim::PRESSURE, 1e3, "Pa", "kilopascal"),
+    u(
+        "psi",
+        Dim::PRESSURE,
+        LBF / (0.0254 * 0.0254),
+        "Pa",
+        "lbf/in^2",
+    ),
+    u("psf", Dim::PRESSURE, LBF / (FT * FT), "Pa", "lbf/ft^2"),
+    u("J", Dim::ENERGY, 1.0, "J", "joule"),
+    u("W", Dim::POWER, 1.0, "W", "watt"),
+    u("kt", Dim::SPEED, NMI / 3600.0, "m/s", "knot (nmi/h)"),
+    u("K", Dim::TEMPERATURE, 1.0, "K", "kelvin"),
+];
+
+/// A parsed unit string: its dimension, its factor to SI and the SI unit it converts to.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Unit {
+    /// The unit as written (trimmed).
+    pub text: String,
+    pub dim: Dim,
+    /// `value_in_SI = value × scale_to_si` (`1/3.6` for `km/h`, `π/180` for `deg`).
+    pub scale_to_si: f64,
+    /// The SI unit the value converts to, factor by factor: `m/s` for `km/h`, `N*m/rad` for
+    /// `N m/deg`, `N/m^2` for `lbf/ft^2`.
+    pub si: String,
+}
+
+impl Unit {
+    /// Whether the unit is SI already (factor 1).
+    pub fn is_si(&self) -> bool {
+        self.scale_to_si == 1.0
+    }
+}
+
+/// A value in `unit` converted to SI.
+pub fn to_si(value: f64, unit: &Unit) -> f64 {
+    value * unit.scale_to_si
+}
+
+/// A value in SI converted to `unit`.
+pub fn from_si(value: f64, unit: &Unit) -> f64 {
+    value / unit.scale_to_si
+}
+
+fn lookup(name: &str) -> Option<&'static KnownUnit> {
+    UNITS.iter().find(|u| u.name == name)
+}
+
+fn known_list() -> String {
+    UNITS
+        .iter()
+        .filter(|u| u.name != "1")
+        .map(|u| u.name)
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn parse_power(s: &str) -> Option<f64> {
@@ -96,8 +262,9 @@ fn parse_power(s: &str) -> Option<f64> {
     }
 }
 
-/// Parse a unit string into its dimension. The error message says what is wrong.
-pub fn parse_unit(src: &str) -> Result<Dim, String> {
+/// Parse a unit string (see the module doc). The error says what is wrong and lists the
+/// units that convert.
+pub fn parse_unit(src: &str) -> Result<Unit, String> {
     let s = src.trim();
     if s.is_empty() {
         return Err("empty unit string (use \"1\" for dimensionless)".into());
@@ -124,20 +291,44 @@ pub fn parse_unit(src: &str) -> Result<Dim, String> {
         Some(i) => (&s[..i], Some(&s[i + 1..])),
         None => (s, None),
     };
-    let mut d = product(num, src)?;
+    let (mut dim, mut scale, num_si) = product(num, src)?;
+    let mut si = num_si.join("*");
     if let Some(den) = den {
         let den = den.trim();
         let den = den
             .strip_prefix('(')
             .and_then(|x| x.strip_suffix(')'))
             .unwrap_or(den);
-        d = d.per(product(den, src)?);
+        // a parenthesised denominator may hold a quotient of its own: `N/(km/h)`
+        let d = parse_unit(den).map_err(|e| format!("in the denominator of `{src}`: {e}"))?;
+        dim = dim.per(d.dim);
+        scale /= d.scale_to_si;
+        if si.is_empty() {
+            si = "1".into();
+        }
+        let simple = !d.si.contains(['*', '/', ' ']);
+        si = if simple {
+            format!("{si}/{}", d.si)
+        } else {
+            format!("{si}/({})", d.si)
+        };
     }
-    Ok(d)
+    if si.is_empty() {
+        si = "1".into();
+    }
+    Ok(Unit {
+        text: s.to_string(),
+        dim,
+        scale_to_si: scale,
+        si,
+    })
 }
 
-fn product(s: &str, src: &str) -> Result<Dim, String> {
+/// Dimension, factor and SI factor names of a product of units.
+fn product(s: &str, src: &str) -> Result<(Dim, f64, Vec<String>), String> {
     let mut d = Dim::NONE;
+    let mut scale = 1.0;
+    let mut si = Vec::new();
     for factor in s.split(['*', '.', ' ']).filter(|f| !f.trim().is_empty()) {
         let (name, p) = match factor.split_once('^') {
             Some((n, p)) => (
@@ -146,15 +337,92 @@ fn product(s: &str, src: &str) -> Result<Dim, String> {
             ),
             None => (factor.trim(), 1.0),
         };
-        let b = base_unit(name).ok_or_else(|| {
+        if ["degC", "°C", "degF", "°F", "celsius", "fahrenheit"].contains(&name) {
+            return Err(format!(
+                "unit `{name}` in `{src}`: temperature scales with an offset (°C, °F) do not convert by a factor; give absolute temperatures in kelvin (`K`)"
+            ));
+        }
+        let b = lookup(name).ok_or_else(|| {
             format!(
-                "unknown unit `{name}` in `{src}` (known: kg g m mm cm km s ms min h rad deg Hz N kN J W Pa, \
-                 combined with `*`, `^` and one `/`)"
+                "unknown unit `{name}` in `{src}` (units that convert to SI: {}; combined with `*` or spaces, `^` and one `/`)",
+                known_list()
             )
         })?;
-        d = d.times(b.powf(p));
+        d = d.times(b.dim.powf(p));
+        scale *= if p == p.round() && p.abs() < 64.0 {
+            b.scale_to_si.powi(p as i32)
+        } else {
+            b.scale_to_si.powf(p)
+        };
+        if b.si_name != "1" {
+            // `kt` converts to `m/s`: parenthesise composite SI names under a power
+            let base = if b.si_name.contains('/') && (p - 1.0).abs() > 1e-9 {
+                format!("({})", b.si_name)
+            } else {
+                b.si_name.to_string()
+            };
+            si.push(power_text(&base, p));
+        }
     }
-    Ok(d)
+    Ok((d, scale, si))
+}
+
+/// A quantity typed as `VALUE` or `VALUE UNIT` (`50`, `50 km/h`, `5 deg`, `-3.2e-1 N m/deg`)
+/// for something declared in `declared` (its unit in the model file; `None`: no unit given
+/// there), converted to SI. A bare number is in the declared unit (as the model file's own
+/// values are); a given unit must have the declared unit's dimension. `what` names the
+/// quantity in messages (`parameter U`).
+pub fn quantity_to_si(text: &str, declared: Option<&str>, what: &str) -> Result<f64, String> {
+    let t = text.trim();
+    // the number is the longest prefix that parses
+    let split = t
+        .char_indices()
+        .map(|(i, _)| i)
+        .chain([t.len()])
+        .rev()
+        .find(|&i| t[..i].trim().parse::<f64>().is_ok());
+    let Some(i) = split else {
+        return Err(format!(
+            "{what}: `{t}` is not a number with an optional unit (e.g. `50` or `50 km/h`)"
+        ));
+    };
+    let value: f64 = t[..i].trim().parse().expect("checked");
+    if !value.is_finite() {
+        return Err(format!("{what}: `{t}` is not a finite number"));
+    }
+    let unit_text = t[i..].trim();
+    value_to_si(value, (!unit_text.is_empty()).then_some(unit_text), declared, what)
+}
+
+/// `value` in the unit `given` (`None`: a bare number, in the declared unit) for something
+/// declared in `declared` (`None`: no unit declared, so a bare number is SI), in SI. A given
+/// unit must have the declared dimension. `what` names the quantity in messages.
+pub fn value_to_si(
+    value: f64,
+    given: Option<&str>,
+    declared: Option<&str>,
+    what: &str,
+) -> Result<f64, String> {
+    let declared = match declared {
+        Some(d) => Some(parse_unit(d).map_err(|e| format!("{what}: declared unit: {e}"))?),
+        None => None,
+    };
+    let Some(given) = given else {
+        return Ok(match &declared {
+            Some(d) => to_si(value, d),
+            None => value,
+        });
+    };
+    let given = parse_unit(given).map_err(|e| format!("{what}: {e}"))?;
+    if let Some(d) = &declared {
+        if !d.dim.same(given.dim) {
+            return Err(format!(
+                "{what} is declared in `{}` ({}) but `{}` is {}: give a unit of the same kind",
+                d.text, d.dim, given.text, given.dim
+            ));
+        }
+    }
+    Ok(to_si(value, &given))
 }
 
 /// The dimension of an expression, given the dimension of each symbol (`None`: unknown, which
@@ -285,16 +553,21 @@ pub(crate) fn show(ctx: &Context, e: ExprId) -> String {
 mod tests {
     use super::*;
 
+    fn dim(s: &str) -> Dim {
+        parse_unit(s).unwrap().dim
+    }
+
     #[test]
     fn common_units() {
-        assert!(parse_unit("N/m").unwrap().same(Dim([1.0, 0.0, -2.0])));
-        assert!(parse_unit("kg*m^2").unwrap().same(Dim([1.0, 2.0, 0.0])));
-        assert!(parse_unit("m/s^2").unwrap().same(Dim([0.0, 1.0, -2.0])));
-        assert!(parse_unit("J").unwrap().same(Dim::ENERGY));
-        assert!(parse_unit("N*m/rad").unwrap().same(Dim::ENERGY));
-        assert!(parse_unit("rad").unwrap().same(Dim::NONE));
-        assert!(parse_unit("kg/(m*s)").unwrap().same(Dim([1.0, -1.0, -1.0])));
-        assert!(parse_unit("Hz").unwrap().same(Dim([0.0, 0.0, -1.0])));
+        assert!(dim("N/m").same(Dim([1.0, 0.0, -2.0, 0.0])));
+        assert!(dim("kg*m^2").same(Dim([1.0, 2.0, 0.0, 0.0])));
+        assert!(dim("m/s^2").same(Dim([0.0, 1.0, -2.0, 0.0])));
+        assert!(dim("J").same(Dim::ENERGY));
+        assert!(dim("N*m/rad").same(Dim::ENERGY));
+        assert!(dim("rad").same(Dim::NONE));
+        assert!(dim("kg/(m*s)").same(Dim([1.0, -1.0, -1.0, 0.0])));
+        assert!(dim("Hz").same(Dim([0.0, 0.0, -1.0, 0.0])));
+        assert!(dim("K").same(Dim([0.0, 0.0, 0.0, 1.0])));
     }
 
     #[test]
