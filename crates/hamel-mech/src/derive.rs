@@ -5,8 +5,8 @@ use crate::eom::{EquationsOfMotion, Method};
 use crate::error::MechError;
 use crate::methods::{derive_full, quasi};
 use crate::prescribe::apply_prescribed;
-use crate::random::SplitMix64;
 use crate::system::System;
+use hamel_num::random::SplitMix64;
 use hamel_sym::{Context, ExprId};
 
 /// Derive the equations of motion of `sys` by `method`, apply its prescribed motions and check

@@ -19,7 +19,6 @@ pub mod matrix_util;
 pub mod methods;
 pub mod model;
 pub mod prescribe;
-pub mod random;
 pub mod system;
 
 pub use derive::derive;

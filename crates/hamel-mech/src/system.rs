@@ -1,7 +1,7 @@
 //! The built model: every expression parsed and checked, the input of every derivation method.
 
 use crate::model::units::Dim;
-use crate::random::SplitMix64;
+use hamel_num::random::SplitMix64;
 use hamel_sym::expr::FxMap;
 use hamel_sym::{Context, ExprId, SymbolId};
 

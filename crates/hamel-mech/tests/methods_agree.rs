@@ -7,9 +7,9 @@
 //! compared through [`coordinate_accelerations`], which maps the speeds back to `q''` with the
 //! kinematics `q' = G(q) u`.
 
-use hamel_mech::random::SplitMix64;
 use hamel_mech::{derive, BuildOptions, EquationsOfMotion, Method, Model, System};
 use hamel_num::linalg::solve;
+use hamel_num::random::SplitMix64;
 use hamel_sym::{Context, DiffCache, ExprId, SymbolId};
 use std::collections::HashMap;
 

@@ -628,7 +628,7 @@ fn check_masses_match_kinetic(
     diff: &mut DiffCache,
 ) -> Result<(), MechError> {
     let tm = kinetic_of_masses(ctx, &sys.masses, diff);
-    let mut rng = crate::random::SplitMix64::new(0x5eed);
+    let mut rng = hamel_num::random::SplitMix64::new(0x5eed);
     for _ in 0..3 {
         let vals = sys.random_state(ctx, &mut rng);
         let r = ctx.eval_many(&[sys.kinetic, tm], &|s| vals.get(s));

@@ -168,17 +168,25 @@ impl Model {
         unit: Option<&str>,
     ) -> Result<f64, String> {
         let p = self.parameter_spec(name)?;
-        units::value_to_si(value, unit, p.unit.as_deref(), &format!("parameter `{name}`"))
+        units::value_to_si(
+            value,
+            unit,
+            p.unit.as_deref(),
+            &format!("parameter `{name}`"),
+        )
     }
 
     fn parameter_spec(&self, name: &str) -> Result<&ParameterSpec, String> {
-        self.parameters.iter().find(|p| p.name == name).ok_or_else(|| {
-            let names: Vec<&str> = self.parameters.iter().map(|p| p.name.as_str()).collect();
-            format!(
-                "`{name}` is not a parameter of `{}` (parameters: {})",
-                self.name,
-                names.join(", ")
-            )
-        })
+        self.parameters
+            .iter()
+            .find(|p| p.name == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = self.parameters.iter().map(|p| p.name.as_str()).collect();
+                format!(
+                    "`{name}` is not a parameter of `{}` (parameters: {})",
+                    self.name,
+                    names.join(", ")
+                )
+            })
     }
 }

@@ -391,7 +391,12 @@ pub fn quantity_to_si(text: &str, declared: Option<&str>, what: &str) -> Result<
         return Err(format!("{what}: `{t}` is not a finite number"));
     }
     let unit_text = t[i..].trim();
-    value_to_si(value, (!unit_text.is_empty()).then_some(unit_text), declared, what)
+    value_to_si(
+        value,
+        (!unit_text.is_empty()).then_some(unit_text),
+        declared,
+        what,
+    )
 }
 
 /// `value` in the unit `given` (`None`: a bare number, in the declared unit) for something
