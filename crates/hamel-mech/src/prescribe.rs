@@ -73,7 +73,7 @@ pub fn apply_prescribed(
     }
     let coordinates: Vec<ExprId> = free.iter().map(|&i| sys.coordinates[i]).collect();
     let speeds: Vec<ExprId> = free.iter().map(|&i| sys.rates[i]).collect();
-    EquationsOfMotion {
+    let mut eom = EquationsOfMotion {
         name: sys.name.clone(),
         method,
         coordinates,
@@ -83,5 +83,11 @@ pub fn apply_prescribed(
         forcing,
         parameters: sys.parameters.iter().map(|p| p.symbol).collect(),
         constraint_forces,
-    }
+        inputs: Vec::new(),
+        input_values: Vec::new(),
+        added_states: Vec::new(),
+        added_rates: Vec::new(),
+    };
+    eom.attach_inputs_and_states(ctx, sys, &map);
+    eom
 }

@@ -22,6 +22,38 @@ pub struct Parameter {
     pub doc: Option<String>,
 }
 
+/// A named input (control, load) of the built system: a symbol the equations read, not a
+/// parameter.
+#[derive(Clone, Debug)]
+pub struct Input {
+    pub symbol: ExprId,
+    pub name: String,
+    /// Default value in SI units, if given.
+    pub value: Option<f64>,
+    /// The SI unit of the value, if a unit is declared.
+    pub unit: Option<String>,
+    /// The unit as written in the model file.
+    pub given_unit: Option<String>,
+    pub dim: Option<Dim>,
+    pub doc: Option<String>,
+}
+
+/// An added first-order state `z' = rate` of the built system.
+#[derive(Clone, Debug)]
+pub struct AddedState {
+    /// The state symbol (of coordinate kind, so that `z'` exists).
+    pub symbol: ExprId,
+    pub name: String,
+    /// `z'` as an expression in `q, q', z, inputs, parameters, t`.
+    pub rate: ExprId,
+    /// The SI unit of the state, if a unit is declared.
+    pub unit: Option<String>,
+    /// The unit as written in the model file.
+    pub given_unit: Option<String>,
+    pub dim: Option<Dim>,
+    pub doc: Option<String>,
+}
+
 /// A point mass with its inertial position `R(q, t)`.
 #[derive(Clone, Debug)]
 pub struct PointMass {
@@ -60,6 +92,10 @@ pub struct System {
     pub quasi: Vec<(String, ExprId)>,
     /// Parameters, sorted by name.
     pub parameters: Vec<Parameter>,
+    /// Named inputs, in declaration order (not among `parameters`).
+    pub inputs: Vec<Input>,
+    /// Added first-order states, in declaration order.
+    pub added_states: Vec<AddedState>,
 }
 
 impl System {
@@ -74,11 +110,21 @@ impl System {
     pub fn parameter(&self, name: &str) -> Option<&Parameter> {
         self.parameters.iter().find(|p| p.name == name)
     }
+
+    /// The input of that name.
+    pub fn input(&self, name: &str) -> Option<&Input> {
+        self.inputs.iter().find(|p| p.name == name)
+    }
+
+    /// The added state of that name.
+    pub fn added_state(&self, name: &str) -> Option<&AddedState> {
+        self.added_states.iter().find(|p| p.name == name)
+    }
 }
 
 /// Numeric values of the symbols of a system at one random state: coordinates, rates,
-/// accelerations and `t` uniform in `[0.3, 1.3)`, parameters their value (or uniform in
-/// `[0.5, 1.5)` when they have none).
+/// accelerations, `t`, added states and inputs uniform in `[0.3, 1.3)`, parameters their
+/// value (or uniform in `[0.5, 1.5)` when they have none).
 pub struct StateValues(pub FxMap<SymbolId, f64>);
 
 impl StateValues {
@@ -106,27 +152,51 @@ impl System {
             let s = ctx.symbol_id(p.symbol).expect("parameter");
             m.insert(s, p.value.unwrap_or_else(|| rng.uniform(0.5, 1.5)));
         }
+        for z in &self.added_states {
+            let s = ctx.symbol_id(z.symbol).expect("state");
+            m.insert(s, rng.uniform(0.3, 1.3));
+        }
+        for u in &self.inputs {
+            let s = ctx.symbol_id(u.symbol).expect("input");
+            m.insert(s, rng.uniform(0.3, 1.3));
+        }
         StateValues(m)
     }
 }
 
 impl System {
-    /// The SI unit of a state variable or parameter by name: a parameter, a coordinate, or a
-    /// coordinate rate `x'` (the coordinate's unit per second). `None` when no unit is
-    /// declared or the name is unknown.
+    /// The SI unit of a parameter, input, coordinate, coordinate rate `x'` (the coordinate's
+    /// unit per second) or added state, by name, for outputs. `None` when no unit is declared
+    /// or the name is unknown.
     pub fn unit_of(&self, ctx: &Context, name: &str) -> Option<String> {
-        self.declared_dim(ctx, name)
-            .map(|(d, _)| d.si_string())
-            .and_then(|si| {
-                // prefer the readable SI names (`N*m/rad`) where the file gives them
-                if let Some(p) = self.parameter(name) {
-                    return p.unit.clone().or(Some(si));
-                }
-                match self.coordinate_index(ctx, name) {
-                    Some(i) => self.coordinate_units[i].clone().or(Some(si)),
-                    None => Some(si),
-                }
-            })
+        if let Some(p) = self.parameter(name) {
+            return p.unit.clone();
+        }
+        if let Some(p) = self.input(name) {
+            return p.unit.clone();
+        }
+        if let Some(z) = self.added_state(name) {
+            return z.unit.clone();
+        }
+        let (base, rate) = match name.strip_suffix('\'') {
+            Some(b) => (b, true),
+            None => (name, false),
+        };
+        let u = self.coordinate_units[self.coordinate_index(ctx, base)?].clone()?;
+        if !rate {
+            return Some(u);
+        }
+        Some(if u == "1" {
+            "1/s".into()
+        } else if u.contains(['/', '*', ' ']) {
+            crate::model::units::parse_unit(&u)
+                .ok()?
+                .dim
+                .per(Dim::TIME)
+                .si_string()
+        } else {
+            format!("{u}/s")
+        })
     }
 
     /// The declared unit of a parameter, coordinate or coordinate rate: its dimension and the
@@ -135,6 +205,12 @@ impl System {
         if let Some(p) = self.parameter(name) {
             let u = p.given_unit.as_deref()?;
             return Some((p.dim?, u.to_string()));
+        }
+        if let Some(p) = self.input(name) {
+            return Some((p.dim?, p.given_unit.clone()?));
+        }
+        if let Some(z) = self.added_state(name) {
+            return Some((z.dim?, z.given_unit.clone()?));
         }
         let (base, rate) = match name.strip_suffix('\'') {
             Some(b) => (b, true),
@@ -182,19 +258,24 @@ impl System {
         ctx: &Context,
         name: &str,
     ) -> Result<(Option<String>, String), String> {
-        let known = self.parameter(name).is_some() || {
-            let base = name.strip_suffix('\'').unwrap_or(name);
-            self.coordinate_index(ctx, base).is_some()
-        };
+        let known = self.parameter(name).is_some()
+            || self.input(name).is_some()
+            || self.added_state(name).is_some()
+            || {
+                let base = name.strip_suffix('\'').unwrap_or(name);
+                self.coordinate_index(ctx, base).is_some()
+            };
         if !known {
             return Err(format!(
-                "`{name}` is not a parameter, coordinate or coordinate rate of `{}`",
+                "`{name}` is not a parameter, input, coordinate, coordinate rate or added state of `{}`",
                 self.name
             ));
         }
         let declared = self.declared_dim(ctx, name).map(|x| x.1);
         let what = if self.parameter(name).is_some() {
             format!("parameter `{name}`")
+        } else if self.input(name).is_some() {
+            format!("input `{name}`")
         } else {
             format!("`{name}`")
         };

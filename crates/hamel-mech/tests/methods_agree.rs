@@ -28,6 +28,53 @@ fn builtin(name: &str) -> Model {
         .expect("built-in parses")
 }
 
+/// A cart with a pendulum, point masses (so Olsen applies), two named inputs (a force `F` and
+/// an angle `delta`) and two added first-order states (a lagged velocity `lag` and a force
+/// actuator `act`) feeding the generalised forces, a load and the potential. `quasi` adds a
+/// `[quasi]` table (speeds other than the rates).
+pub const LAGGED_CART: &str = r#"name = "lagged-cart-pendulum"
+potential = "k*x^2/2 - m*g*l*cos(theta) + k*l*delta*x"
+dissipation = "c*x'^2/2 + c*lag*x'"
+[coordinates]
+x = { unit = "m" }
+theta = { unit = "rad" }
+[parameters]
+M = { value = 2.0, unit = "kg" }
+m = { value = 0.5, unit = "kg" }
+l = { value = 0.8, unit = "m" }
+g = { value = 9.81, unit = "m/s^2" }
+k = { value = 20.0, unit = "N/m" }
+c = { value = 0.3, unit = "N*s/m" }
+b = { value = 1.5, unit = "N*s/m" }
+tau = { value = 0.2, unit = "s" }
+[inputs]
+F = { value = 0.0, unit = "N", doc = "force on the cart" }
+delta = { value = 0.0, unit = "rad", doc = "tilt of the spring anchor" }
+[states]
+lag = { rate = "(l*theta'*cos(theta) + x' - lag)/tau", unit = "m/s", doc = "lagged bob velocity" }
+act = { rate = "(F + b*lag*delta - act)/tau", unit = "N", doc = "actuator force" }
+[generalized_forces]
+x = "act - b*lag"
+theta = "m*g*l*delta*sin(theta)"
+[[masses]]
+mass = "M"
+position = ["x", "0", "0"]
+[[masses]]
+mass = "m"
+position = ["x + l*sin(theta)", "-l*cos(theta)", "0"]
+[[loads]]
+force = ["F/10", "act/5", "0"]
+point = ["x + l*sin(theta)", "-l*cos(theta)", "0"]
+"#;
+
+fn lagged_cart(quasi: bool) -> Model {
+    let mut src = LAGGED_CART.to_string();
+    if quasi {
+        src.push_str("[quasi]\nv = \"x' + l*cos(theta)*theta'\"\nw = \"theta'\"\n");
+    }
+    Model::from_toml(&src, "lagged-cart").expect("lagged cart parses")
+}
+
 fn flex(n: usize) -> Model {
     let path = format!("{}/benches/data/flex-{n}.toml", env!("CARGO_MANIFEST_DIR"));
     Model::from_path(std::path::Path::new(&path)).expect("flex model parses")
@@ -100,6 +147,24 @@ pub fn cases() -> Vec<Case> {
             flex(1),
             &[],
             &[Method::Lagrange, Method::Whittaker, Method::Quasi],
+        ),
+        case(
+            "lagged cart-pendulum (inputs, added states)",
+            lagged_cart(false),
+            &[],
+            &ALL4,
+        ),
+        case(
+            "lagged cart-pendulum, [quasi] speeds",
+            lagged_cart(true),
+            &[],
+            &ALL4,
+        ),
+        case(
+            "lagged cart-pendulum, x = a sin(w t)",
+            lagged_cart(false),
+            &[("x", "a*sin(w*t)")],
+            &ALL3,
         ),
         case(
             "rigid-aircraft (body-axis quasi-velocities)",
@@ -190,6 +255,41 @@ pub fn coordinate_accelerations(
 struct Outcome {
     qdd: Vec<f64>,
     constraint: Vec<f64>,
+    /// `z'` of the added states.
+    zdot: Vec<f64>,
+}
+
+/// Every expression of the canonical form reads only the state `(q, u, z)`, the inputs, the
+/// parameters and `t` (prescribed coordinates substituted; with quasi-speeds no `q'` left).
+fn check_canonical_symbols(ctx: &Context, eom: &EquationsOfMotion, label: &str) {
+    let mut allowed: Vec<ExprId> = eom.coordinates.clone();
+    allowed.extend(&eom.speeds);
+    allowed.extend(&eom.added_states);
+    allowed.extend(&eom.inputs);
+    allowed.extend(&eom.parameters);
+    allowed.push(ctx.time());
+    let mut roots: Vec<ExprId> = eom.mass_matrix.iter().flatten().copied().collect();
+    roots.extend(&eom.forcing);
+    roots.extend(&eom.kinematics);
+    roots.extend(&eom.added_rates);
+    for e in roots {
+        for s in ctx.free_symbols(e) {
+            let x = ctx.symbol_info(s).expr();
+            assert!(
+                allowed.contains(&x),
+                "{label} by {}: `{}` in `{}` is not a state, input, parameter or t",
+                eom.method.name(),
+                ctx.symbol_name(s),
+                hamel_sym::to_text(ctx, e)
+            );
+        }
+    }
+    for p in &eom.inputs {
+        assert!(
+            !eom.parameters.contains(p),
+            "{label}: an input among the parameters"
+        );
+    }
 }
 
 fn run(case: &Case, method: Method, seed: u64) -> Outcome {
@@ -210,10 +310,20 @@ fn run(case: &Case, method: Method, seed: u64) -> Outcome {
             v.insert(ctx.symbol_id(p.symbol).unwrap(), rng.uniform(0.5, 1.5));
         }
     }
+    check_canonical_symbols(&ctx, &eom, &case.label);
+    assert_eq!(eom.added_states.len(), sys.added_states.len());
+    assert_eq!(eom.added_rates.len(), sys.added_states.len());
+    assert_eq!(eom.inputs.len(), eom.input_values.len());
     let (qdd, _) = coordinate_accelerations(&mut ctx, &eom, &mut v);
     let forces: Vec<ExprId> = eom.constraint_forces.iter().map(|c| c.force).collect();
-    let constraint = eval(&ctx, &forces, &Values(v));
-    Outcome { qdd, constraint }
+    let vals = Values(v);
+    let constraint = eval(&ctx, &forces, &vals);
+    let zdot = eval(&ctx, &eom.added_rates, &vals);
+    Outcome {
+        qdd,
+        constraint,
+        zdot,
+    }
 }
 
 fn close(a: &[f64], b: &[f64]) -> bool {
@@ -240,6 +350,15 @@ fn every_method_agrees_with_every_other_on_every_model() {
                     r0.qdd,
                     m.name(),
                     r.qdd
+                );
+                assert!(
+                    close(&r0.zdot, &r.zdot),
+                    "{} (seed {seed}): added-state rates by {} {:?} vs {} {:?}",
+                    case.label,
+                    m0.name(),
+                    r0.zdot,
+                    m.name(),
+                    r.zdot
                 );
                 assert!(
                     close(&r0.constraint, &r.constraint),

@@ -507,6 +507,10 @@ pub fn boltzmann_hamel(
         kinematics: w,
         parameters,
         constraint_forces: Vec::new(),
+        inputs: Vec::new(),
+        input_values: Vec::new(),
+        added_states: Vec::new(),
+        added_rates: Vec::new(),
     })
 }
 
@@ -558,7 +562,14 @@ pub fn derive(
         potential: sys.potential,
         dissipation: sys.dissipation,
         generalized_forces: sys.forces.clone(),
-        reserved: sys.parameters.iter().map(|p| p.symbol).collect(),
+        reserved: sys
+            .parameters
+            .iter()
+            .map(|p| p.symbol)
+            .chain(sys.inputs.iter().map(|i| i.symbol))
+            .collect(),
     };
-    boltzmann_hamel(ctx, &hs, &sys.quasi)
+    let mut eom = boltzmann_hamel(ctx, &hs, &sys.quasi)?;
+    eom.attach_inputs_and_states(ctx, sys, &[]);
+    Ok(eom)
 }

@@ -4,18 +4,51 @@
 use super::units::{dimension_of, parse_unit, show, to_si, Dim, Unit};
 use super::{BuildOptions, Model, Text};
 use crate::error::{MechError, Problem};
-use crate::system::{Parameter, PointMass, System};
+use crate::system::{AddedState, Input, Parameter, PointMass, System};
 use hamel_sym::{Context, DiffCache, ExprId, SymbolId, SymbolKind};
 
 /// What a symbol in an expression may be.
 #[derive(Clone, Copy, PartialEq)]
-enum Allow {
-    /// q, q', t, parameters (kinetic energy, dissipation, forces, velocities).
-    Rates,
-    /// q, t, parameters (potential, positions, masses).
-    Positions,
-    /// t and parameters; new symbols become parameters (prescribed motions).
-    Motion,
+struct Allow {
+    /// coordinate rates `q'`
+    rates: bool,
+    /// only `t` and parameters; new symbols become parameters (prescribed motions)
+    motion: bool,
+    /// inputs and added states
+    extra: bool,
+}
+
+impl Allow {
+    /// q, q', t, parameters (kinetic energy, quasi-velocities).
+    const RATES: Allow = Allow {
+        rates: true,
+        motion: false,
+        extra: false,
+    };
+    /// q, t, parameters (positions and masses of point masses).
+    const POSITIONS: Allow = Allow {
+        rates: false,
+        motion: false,
+        extra: false,
+    };
+    /// t and parameters (prescribed motions).
+    const MOTION: Allow = Allow {
+        rates: false,
+        motion: true,
+        extra: false,
+    };
+    /// q, q', t, parameters, inputs, added states (dissipation, forces, loads, state rates).
+    const RATES_EXTRA: Allow = Allow {
+        rates: true,
+        motion: false,
+        extra: true,
+    };
+    /// q, t, parameters, inputs, added states (potential, load points).
+    const POSITIONS_EXTRA: Allow = Allow {
+        rates: false,
+        motion: false,
+        extra: true,
+    };
 }
 
 struct Builder<'a> {
@@ -25,6 +58,10 @@ struct Builder<'a> {
     params: Vec<Parameter>,
     /// Symbols introduced by prescriptions.
     introduced: Vec<ExprId>,
+    /// Input symbols.
+    inputs: Vec<ExprId>,
+    /// Added-state symbols (coordinate kind).
+    states: Vec<ExprId>,
 }
 
 impl Builder<'_> {
@@ -61,6 +98,23 @@ impl Builder<'_> {
             let se = info.expr();
             let bad = match info.kind {
                 SymbolKind::Time => None,
+                SymbolKind::Coordinate { base, order }
+                    if self.states.contains(&self.ctx.symbol_info(base).expr()) =>
+                {
+                    if !allow.extra {
+                        Some(format!(
+                            "`{}` is an added state: added states may appear in the potential, the dissipation function, generalised forces, loads and state rates, not here",
+                            info.name
+                        ))
+                    } else if order >= 1 {
+                        Some(format!(
+                            "`{}`: the rate of an added state is its `rate` under [states] and may not appear in an expression",
+                            info.name
+                        ))
+                    } else {
+                        None
+                    }
+                }
                 SymbolKind::Coordinate { base, order } => {
                     if !self.is_coordinate(base) {
                         Some(format!(
@@ -69,12 +123,12 @@ impl Builder<'_> {
                             self.ctx.symbol_name(base),
                             self.coord_names()
                         ))
-                    } else if allow == Allow::Motion {
+                    } else if allow.motion {
                         Some(format!(
                             "`{}`: a prescribed motion may depend only on `t` and parameters",
                             info.name
                         ))
-                    } else if order >= 1 && allow == Allow::Positions {
+                    } else if order >= 1 && !allow.rates {
                         Some(format!(
                             "`{}`: rates are not allowed here (only coordinates, parameters and `t`)",
                             info.name
@@ -88,6 +142,17 @@ impl Builder<'_> {
                         None
                     }
                 }
+                SymbolKind::Parameter if self.inputs.contains(&se) => (!allow.extra).then(|| {
+                    format!(
+                        "`{}` is an input: inputs may appear in the potential, the dissipation function, generalised forces, loads and state rates, not here{}",
+                        info.name,
+                        if allow.motion {
+                            ""
+                        } else {
+                            " (a kinetic energy or point mass with an input would need the input's rate: make it an added state or a prescribed coordinate)"
+                        }
+                    )
+                }),
                 SymbolKind::Parameter => {
                     if self.is_parameter(se) {
                         None
@@ -95,12 +160,12 @@ impl Builder<'_> {
                         // the constant π, unless the model declares a parameter of that name
                         self.introduced.push(se);
                         None
-                    } else if allow == Allow::Motion {
+                    } else if allow.motion {
                         self.introduced.push(se);
                         None
                     } else {
                         Some(format!(
-                            "unknown symbol `{}`: not a coordinate, a coordinate rate, a parameter or `t` (declare it under [parameters])",
+                            "unknown symbol `{}`: not a coordinate, a coordinate rate, a parameter, an input, an added state or `t` (declare it under [parameters])",
                             info.name
                         ))
                     }
@@ -188,6 +253,8 @@ impl Model {
             coords: Vec::new(),
             params: Vec::new(),
             introduced: Vec::new(),
+            inputs: Vec::new(),
+            states: Vec::new(),
         };
         let cl = self.coordinates_line;
         // the parsed unit of each coordinate (`None`: not given or not valid)
@@ -298,20 +365,103 @@ impl Model {
                 doc: p.doc.clone(),
             });
         }
+        // Inputs and added states, declared before any expression is parsed.
+        let mut inputs: Vec<Input> = Vec::new();
+        let taken = |name: &str, upto_inputs: usize, upto_states: usize| -> Option<&'static str> {
+            if self.coordinates.iter().any(|c| c.name == name) {
+                Some("a coordinate")
+            } else if self.parameters.iter().any(|p| p.name == name) {
+                Some("a parameter")
+            } else if self.inputs[..upto_inputs].iter().any(|p| p.name == name) {
+                Some("an input")
+            } else if self.states[..upto_states].iter().any(|p| p.name == name) {
+                Some("an added state")
+            } else {
+                None
+            }
+        };
+        for (k, p) in self.inputs.iter().enumerate() {
+            let key = format!("inputs.{}", p.name);
+            if !is_name(&p.name) || p.name == "t" {
+                b.problem(
+                    p.line,
+                    &key,
+                    format!("`{}` is not a valid input name", p.name),
+                );
+                continue;
+            }
+            if let Some(what) = taken(&p.name, k, 0) {
+                b.problem(p.line, &key, format!("input `{}` is also {what}", p.name));
+                continue;
+            }
+            let unit = match p.unit.as_deref().map(parse_unit) {
+                None => None,
+                Some(Ok(u)) => Some(u),
+                Some(Err(msg)) => {
+                    b.problem(p.line, &key, format!("bad unit: {msg}"));
+                    None
+                }
+            };
+            let value = opts
+                .set
+                .iter()
+                .rev()
+                .find(|(n, _)| *n == p.name)
+                .map(|x| x.1)
+                .or(p.value.map(|v| unit.as_ref().map_or(v, |u| to_si(v, u))));
+            let symbol = b.ctx.symbol(&p.name);
+            b.inputs.push(symbol);
+            inputs.push(Input {
+                symbol,
+                name: p.name.clone(),
+                value,
+                unit: unit.as_ref().map(|u| u.si.clone()),
+                given_unit: p.unit.clone(),
+                dim: unit.as_ref().map(|u| u.dim),
+                doc: p.doc.clone(),
+            });
+        }
+        let mut state_symbols: Vec<Option<ExprId>> = Vec::new();
+        for (k, z) in self.states.iter().enumerate() {
+            let key = format!("states.{}", z.name);
+            state_symbols.push(None);
+            if !is_name(&z.name) || z.name == "t" {
+                b.problem(
+                    z.line,
+                    &key,
+                    format!("`{}` is not a valid state name", z.name),
+                );
+                continue;
+            }
+            if let Some(what) = taken(&z.name, self.inputs.len(), k) {
+                b.problem(
+                    z.line,
+                    &key,
+                    format!("added state `{}` is also {what}", z.name),
+                );
+                continue;
+            }
+            if let Some(Err(msg)) = z.unit.as_deref().map(parse_unit) {
+                b.problem(z.line, &key, format!("bad unit: {msg}"));
+            }
+            let symbol = b.ctx.coordinate(&z.name);
+            b.states.push(symbol);
+            state_symbols[k] = Some(symbol);
+        }
         // Energies.
         let get = |b: &mut Builder, t: &Option<Text>, key: &str, allow: Allow| match t {
             None => Some(Context::ZERO),
             Some(t) => b.expr(&t.text, t.line, key, allow),
         };
-        let kinetic = get(&mut b, &self.kinetic, "kinetic", Allow::Rates);
-        let potential = get(&mut b, &self.potential, "potential", Allow::Positions);
-        let dissipation = get(&mut b, &self.dissipation, "dissipation", Allow::Rates);
+        let kinetic = get(&mut b, &self.kinetic, "kinetic", Allow::RATES);
+        let potential = get(&mut b, &self.potential, "potential", Allow::POSITIONS_EXTRA);
+        let dissipation = get(&mut b, &self.dissipation, "dissipation", Allow::RATES_EXTRA);
         // Point masses (constant masses).
         let mut masses = Vec::new();
         let mut mass_index = Vec::new();
         for (i, m) in self.masses.iter().enumerate() {
             let key = format!("masses[{}]", i + 1);
-            let mass = b.expr(&m.mass, m.line, &format!("{key}.mass"), Allow::Positions);
+            let mass = b.expr(&m.mass, m.line, &format!("{key}.mass"), Allow::POSITIONS);
             if let Some(me) = mass {
                 let t = b.ctx.symbol_id(b.ctx.time()).expect("t");
                 let varies = b
@@ -331,7 +481,7 @@ impl Model {
                 &m.position,
                 m.line,
                 &format!("{key}.position"),
-                Allow::Positions,
+                Allow::POSITIONS,
             );
             if let (Some(mass), Some(position)) = (mass, pos) {
                 masses.push(PointMass { mass, position });
@@ -354,7 +504,7 @@ impl Model {
         for (name, t) in &self.generalized_forces {
             let key = format!("generalized_forces.{name}");
             let idx = self.coordinates.iter().position(|c| c.name == *name);
-            let e = b.expr(&t.text, t.line, &key, Allow::Rates);
+            let e = b.expr(&t.text, t.line, &key, Allow::RATES_EXTRA);
             match (idx, e) {
                 (Some(i), Some(e)) if i < n => {
                     forces[i].push(e);
@@ -374,14 +524,19 @@ impl Model {
         let mut load_terms: Vec<(usize, ExprId, bool)> = Vec::new();
         for (li, l) in self.loads.iter().enumerate() {
             let key = format!("loads[{}]", li + 1);
-            let f = b.vector(&l.force, l.line, &format!("{key}.force"), Allow::Rates);
+            let f = b.vector(
+                &l.force,
+                l.line,
+                &format!("{key}.force"),
+                Allow::RATES_EXTRA,
+            );
             let (v, power) = match (&l.point, &l.velocity) {
                 (Some(p), None) => (
-                    b.vector(p, l.line, &format!("{key}.point"), Allow::Positions),
+                    b.vector(p, l.line, &format!("{key}.point"), Allow::POSITIONS_EXTRA),
                     false,
                 ),
                 (None, Some(v)) => (
-                    b.vector(v, l.line, &format!("{key}.velocity"), Allow::Rates),
+                    b.vector(v, l.line, &format!("{key}.velocity"), Allow::RATES_EXTRA),
                     true,
                 ),
                 _ => {
@@ -426,7 +581,7 @@ impl Model {
                     ),
                 ),
                 Some(i) => {
-                    if let Some(e) = b.expr(&t.text, t.line, key, Allow::Motion) {
+                    if let Some(e) = b.expr(&t.text, t.line, key, Allow::MOTION) {
                         prescribed.retain(|(j, _)| *j != i);
                         prescribed.push((i, e));
                     }
@@ -437,8 +592,37 @@ impl Model {
         // Quasi-velocities.
         let mut quasi = Vec::new();
         for (name, text) in &self.quasi {
-            if let Some(e) = b.expr(text, 0, &format!("quasi.{name}"), Allow::Rates) {
+            let key = format!("quasi.{name}");
+            if self.inputs.iter().any(|i| i.name == *name)
+                || self.states.iter().any(|z| z.name == *name)
+            {
+                b.problem(
+                    0,
+                    &key,
+                    format!("quasi-velocity `{name}` has the name of an input or added state; choose another name"),
+                );
+                continue;
+            }
+            if let Some(e) = b.expr(text, 0, &key, Allow::RATES) {
                 quasi.push((name.clone(), e));
+            }
+        }
+        // Rates of the added states.
+        let mut added_states = Vec::new();
+        for (z, &symbol) in self.states.iter().zip(&state_symbols) {
+            let Some(symbol) = symbol else { continue };
+            let key = format!("states.{}.rate", z.name);
+            if let Some(rate) = b.expr(&z.rate.text, z.rate.line, &key, Allow::RATES_EXTRA) {
+                let unit = z.unit.as_deref().and_then(|u| parse_unit(u).ok());
+                added_states.push(AddedState {
+                    symbol,
+                    name: z.name.clone(),
+                    rate,
+                    unit: unit.as_ref().map(|u| u.si.clone()),
+                    given_unit: z.unit.clone(),
+                    dim: unit.as_ref().map(|u| u.dim),
+                    doc: z.doc.clone(),
+                });
             }
         }
         // Symbols introduced by prescriptions become parameters.
@@ -469,11 +653,12 @@ impl Model {
             });
         }
         for (name, _) in &opts.set {
-            if !b.params.iter().any(|p| p.name == *name) {
+            if !b.params.iter().any(|p| p.name == *name) && !inputs.iter().any(|p| p.name == *name)
+            {
                 b.problem(
                     0,
                     &format!("--set {name}"),
-                    format!("`{name}` is not a parameter of the model"),
+                    format!("`{name}` is not a parameter or input of the model"),
                 );
             }
         }
@@ -495,6 +680,12 @@ impl Model {
                     b.ctx.symbol_id(rates[i]).expect("symbol"),
                     d.map(|d| d.per(Dim::TIME)),
                 ));
+            }
+            for p in &inputs {
+                sym_dims.push((b.ctx.symbol_id(p.symbol).expect("symbol"), p.dim));
+            }
+            for z in &added_states {
+                sym_dims.push((b.ctx.symbol_id(z.symbol).expect("symbol"), z.dim));
             }
             for p in &b.params {
                 sym_dims.push((b.ctx.symbol_id(p.symbol).expect("symbol"), p.dim));
@@ -559,6 +750,22 @@ impl Model {
                     ));
                 }
             }
+            for z in &added_states {
+                if let Some(d) = z.dim {
+                    let line = self
+                        .states
+                        .iter()
+                        .find(|s| s.name == z.name)
+                        .map_or(0, |s| s.rate.line);
+                    checks.push((
+                        format!("states.{}.rate", z.name),
+                        line,
+                        z.rate,
+                        d.per(Dim::TIME),
+                        "the unit of the state per second",
+                    ));
+                }
+            }
             for &(i, e) in &prescribed {
                 let c = &self.coordinates[i];
                 if let Some(d) = coord_units.get(i).and_then(|u| u.as_ref()).map(|u| u.dim) {
@@ -612,6 +819,8 @@ impl Model {
             prescribed,
             quasi,
             parameters,
+            inputs,
+            added_states,
         };
         if self.kinetic.is_some() && !sys.masses.is_empty() {
             check_masses_match_kinetic(ctx, &sys, &mut diff)?;

@@ -36,12 +36,23 @@
 //!
 //! [quasi]                                    # quasi-velocities (Boltzmann–Hamel), passed on
 //! w1 = "theta'"
+//!
+//! [inputs]                                   # named inputs (controls, loads): symbols the
+//! delta_e = { value = 0.0, unit = "rad" }    # equations read, never parameters
+//!
+//! [states]                                   # added first-order states z' = rate
+//! lag = { rate = "(U*alpha - lag)/tau", unit = "m/s", doc = "aerodynamic lag" }
 //! ```
 //!
 //! Every expression may use the coordinates, their rates (`x'`), the declared parameters and
 //! time `t`; prescribed motions may introduce new symbols, which become parameters without a
-//! value (set them with `--set`). If any coordinate has a unit, every energy, dissipation
-//! function, generalised force, load, mass and position is checked for consistent units.
+//! value (set them with `--set`). Inputs and added states may appear in the potential, the
+//! dissipation function, generalised forces, loads and state rates — not in the kinetic
+//! energy or the point masses, whose time derivatives would need the inputs' rates. State
+//! rates may use coordinates, their rates, added states, inputs, parameters and `t` (no
+//! accelerations, no `z'`). Values with a unit are converted to SI at build. If any
+//! coordinate has a unit, every energy, dissipation function, generalised force, load, mass,
+//! position and state rate (unit of the state per second) is checked for consistent units.
 //! When both `kinetic` and `[[masses]]` are given they must agree (checked numerically).
 //!
 //! Problems are collected and reported together, each with its key and line.
@@ -51,7 +62,7 @@ mod reader;
 pub mod units;
 
 pub use crate::error::{MechError, ModelProblems, Problem};
-pub use crate::system::{Parameter, PointMass, System};
+pub use crate::system::{AddedState, Input, Parameter, PointMass, System};
 
 /// An expression given as text, with the line it is on.
 #[derive(Clone, Debug, PartialEq)]
@@ -136,6 +147,32 @@ pub struct Model {
     pub prescribed: Vec<(String, Text)>,
     /// Quasi-velocities: name → linear expression in the rates (for Boltzmann–Hamel).
     pub quasi: Vec<(String, String)>,
+    /// Named inputs (controls, loads), in declaration order.
+    pub inputs: Vec<InputSpec>,
+    /// Added first-order states with their rates, in declaration order.
+    pub states: Vec<StateSpec>,
+}
+
+/// A named input (control, load): a symbol the equations read that is not a parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputSpec {
+    pub name: String,
+    /// Default value, in `unit`.
+    pub value: Option<f64>,
+    pub unit: Option<String>,
+    pub doc: Option<String>,
+    pub line: usize,
+}
+
+/// An added first-order state `z' = rate`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateSpec {
+    pub name: String,
+    /// `z'` in terms of coordinates, their rates, added states, inputs, parameters and `t`.
+    pub rate: Text,
+    pub unit: Option<String>,
+    pub doc: Option<String>,
+    pub line: usize,
 }
 
 /// Options for [`Model::build`].

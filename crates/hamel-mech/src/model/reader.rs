@@ -1,6 +1,6 @@
 //! Reading a model file: the TOML format (serde), every unknown key listed at once, lines.
 
-use super::{CoordinateSpec, LoadSpec, MassSpec, Model, ParameterSpec, Text};
+use super::{CoordinateSpec, InputSpec, LoadSpec, MassSpec, Model, ParameterSpec, StateSpec, Text};
 use crate::error::{MechError, Problem};
 use serde::de::{Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -138,6 +138,20 @@ struct ModelFile {
     prescribed: Ordered<Spanned<String>>,
     #[serde(default)]
     quasi: Ordered<Spanned<String>>,
+    #[serde(default)]
+    inputs: Ordered<Spanned<ParamFields>>,
+    #[serde(default)]
+    states: Ordered<Spanned<StateFields>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StateFields {
+    rate: String,
+    #[serde(default)]
+    unit: Option<String>,
+    #[serde(default)]
+    doc: Option<String>,
 }
 
 fn line_of(src: &str, byte: usize) -> usize {
@@ -161,7 +175,10 @@ fn known_keys(section: &str) -> &'static [&'static str] {
             "masses",
             "prescribed",
             "quasi",
+            "inputs",
+            "states",
         ],
+        "state" => &["rate", "unit", "doc"],
         "parameter" => &["value", "unit", "doc"],
         "coordinate" => &["unit", "doc"],
         "loads" => &["force", "point", "velocity", "doc"],
@@ -225,6 +242,15 @@ fn unknown_keys(src: &str, root: &toml::Table) -> Vec<Problem> {
         for (name, v) in ps {
             if let toml::Value::Table(t) = v {
                 check(t, "parameter", &format!("parameters.{name}"), None);
+            }
+        }
+    }
+    for (table, section) in [("inputs", "parameter"), ("states", "state")] {
+        if let Some(toml::Value::Table(ts)) = root.get(table) {
+            for (name, v) in ts {
+                if let toml::Value::Table(t) = v {
+                    check(t, section, &format!("{table}.{name}"), None);
+                }
             }
         }
     }
@@ -356,6 +382,38 @@ impl Model {
                 .0
                 .into_iter()
                 .map(|(k, v)| (k, v.into_inner()))
+                .collect(),
+            inputs: file
+                .inputs
+                .0
+                .into_iter()
+                .map(|(name, p)| {
+                    let line = line_of(src, p.span().start);
+                    let p = p.into_inner();
+                    InputSpec {
+                        name,
+                        value: p.value,
+                        unit: p.unit,
+                        doc: p.doc,
+                        line,
+                    }
+                })
+                .collect(),
+            states: file
+                .states
+                .0
+                .into_iter()
+                .map(|(name, s)| {
+                    let line = line_of(src, s.span().start);
+                    let s = s.into_inner();
+                    StateSpec {
+                        name,
+                        rate: Text { text: s.rate, line },
+                        unit: s.unit,
+                        doc: s.doc,
+                        line,
+                    }
+                })
                 .collect(),
         })
     }
