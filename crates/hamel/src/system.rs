@@ -627,6 +627,10 @@ mod tests {
             kinematics: vec![rd, thd],
             parameters: vec![k, m, r0],
             constraint_forces: vec![],
+            inputs: vec![],
+            input_values: vec![],
+            added_states: vec![],
+            added_rates: vec![],
         }
     }
 
