@@ -7,9 +7,10 @@
 //! compared through [`coordinate_accelerations`], which maps the speeds back to `q''` with the
 //! kinematics `q' = G(q) u`.
 
-use hamel_mech::matrix_util::{random_state, solve_dense, Partials, SplitMix};
 use hamel_mech::{derive, BuildOptions, EquationsOfMotion, Method, Model, System};
-use hamel_sym::{Context, ExprId, SymbolId};
+use hamel_num::linalg::solve;
+use hamel_num::random::SplitMix64;
+use hamel_sym::{Context, DiffCache, ExprId, SymbolId};
 use std::collections::HashMap;
 
 /// One model and the methods to compare on it.
@@ -25,6 +26,53 @@ fn builtin(name: &str) -> Model {
     hamel_mech::builtin::builtin(name)
         .expect("built-in exists")
         .expect("built-in parses")
+}
+
+/// A cart with a pendulum, point masses (so Olsen applies), two named inputs (a force `F` and
+/// an angle `delta`) and two added first-order states (a lagged velocity `lag` and a force
+/// actuator `act`) feeding the generalised forces, a load and the potential. `quasi` adds a
+/// `[quasi]` table (speeds other than the rates).
+pub const LAGGED_CART: &str = r#"name = "lagged-cart-pendulum"
+potential = "k*x^2/2 - m*g*l*cos(theta) + k*l*delta*x"
+dissipation = "c*x'^2/2 + c*lag*x'"
+[coordinates]
+x = { unit = "m" }
+theta = { unit = "rad" }
+[parameters]
+M = { value = 2.0, unit = "kg" }
+m = { value = 0.5, unit = "kg" }
+l = { value = 0.8, unit = "m" }
+g = { value = 9.81, unit = "m/s^2" }
+k = { value = 20.0, unit = "N/m" }
+c = { value = 0.3, unit = "N*s/m" }
+b = { value = 1.5, unit = "N*s/m" }
+tau = { value = 0.2, unit = "s" }
+[inputs]
+F = { value = 0.0, unit = "N", doc = "force on the cart" }
+delta = { value = 0.0, unit = "rad", doc = "tilt of the spring anchor" }
+[states]
+lag = { rate = "(l*theta'*cos(theta) + x' - lag)/tau", unit = "m/s", doc = "lagged bob velocity" }
+act = { rate = "(F + b*lag*delta - act)/tau", unit = "N", doc = "actuator force" }
+[generalized_forces]
+x = "act - b*lag"
+theta = "m*g*l*delta*sin(theta)"
+[[masses]]
+mass = "M"
+position = ["x", "0", "0"]
+[[masses]]
+mass = "m"
+position = ["x + l*sin(theta)", "-l*cos(theta)", "0"]
+[[loads]]
+force = ["F/10", "act/5", "0"]
+point = ["x + l*sin(theta)", "-l*cos(theta)", "0"]
+"#;
+
+fn lagged_cart(quasi: bool) -> Model {
+    let mut src = LAGGED_CART.to_string();
+    if quasi {
+        src.push_str("[quasi]\nv = \"x' + l*cos(theta)*theta'\"\nw = \"theta'\"\n");
+    }
+    Model::from_toml(&src, "lagged-cart").expect("lagged cart parses")
 }
 
 fn flex(n: usize) -> Model {
@@ -101,6 +149,24 @@ pub fn cases() -> Vec<Case> {
             &[Method::Lagrange, Method::Whittaker, Method::Quasi],
         ),
         case(
+            "lagged cart-pendulum (inputs, added states)",
+            lagged_cart(false),
+            &[],
+            &ALL4,
+        ),
+        case(
+            "lagged cart-pendulum, [quasi] speeds",
+            lagged_cart(true),
+            &[],
+            &ALL4,
+        ),
+        case(
+            "lagged cart-pendulum, x = a sin(w t)",
+            lagged_cart(false),
+            &[("x", "a*sin(w*t)")],
+            &ALL3,
+        ),
+        case(
             "rigid-aircraft (body-axis quasi-velocities)",
             builtin("rigid-aircraft"),
             &[],
@@ -133,7 +199,7 @@ pub fn coordinate_accelerations(
     v: &mut HashMap<SymbolId, f64>,
 ) -> (Vec<f64>, Vec<f64>) {
     let n = eom.ndof();
-    let mut d = Partials::new();
+    let mut d = DiffCache::new();
     let t = ctx.time();
     let rate = |ctx: &mut Context, e: ExprId| {
         let s = ctx.symbol_id(e).expect("symbol");
@@ -146,7 +212,7 @@ pub fn coordinate_accelerations(
         let mut g = Vec::new();
         for i in 0..n {
             for k in 0..n {
-                g.push(d.d(ctx, eom.kinematics[i], eom.speeds[k]));
+                g.push(d.diff(ctx, eom.kinematics[i], eom.speeds[k]));
             }
         }
         for &u in &eom.speeds {
@@ -154,9 +220,8 @@ pub fn coordinate_accelerations(
         }
         let vals = Values(v.clone());
         let gv = eval(ctx, &g, &vals);
-        let a: Vec<Vec<f64>> = (0..n).map(|i| gv[i * n..(i + 1) * n].to_vec()).collect();
         let qdv: Vec<f64> = qd.iter().map(|&x| v[&ctx.symbol_id(x).unwrap()]).collect();
-        let u = solve_dense(&a, &qdv).expect("kinematics invertible");
+        let u = solve(&gv, &qdv).expect("kinematics invertible");
         for (k, &s) in eom.speeds.iter().enumerate() {
             v.insert(ctx.symbol_id(s).unwrap(), u[k]);
         }
@@ -165,8 +230,7 @@ pub fn coordinate_accelerations(
     let mut roots: Vec<ExprId> = eom.mass_matrix.iter().flatten().copied().collect();
     roots.extend(&eom.forcing);
     let r = eval(ctx, &roots, &vals);
-    let a: Vec<Vec<f64>> = (0..n).map(|i| r[i * n..(i + 1) * n].to_vec()).collect();
-    let udv = solve_dense(&a, &r[n * n..]).expect("mass matrix invertible");
+    let udv = solve(&r[..n * n], &r[n * n..]).expect("mass matrix invertible");
     for (k, &s) in ud.iter().enumerate() {
         v.insert(ctx.symbol_id(s).unwrap(), udv[k]);
     }
@@ -176,12 +240,12 @@ pub fn coordinate_accelerations(
         let k = eom.kinematics[i];
         let mut terms = Vec::new();
         for j in 0..n {
-            let a = d.d(ctx, k, eom.coordinates[j]);
+            let a = d.diff(ctx, k, eom.coordinates[j]);
             terms.push(ctx.mul(a, qd[j]));
-            let b = d.d(ctx, k, eom.speeds[j]);
+            let b = d.diff(ctx, k, eom.speeds[j]);
             terms.push(ctx.mul(b, ud[j]));
         }
-        terms.push(d.d(ctx, k, t));
+        terms.push(d.diff(ctx, k, t));
         qdd_terms.push(ctx.add_many(terms));
     }
     let vals = Values(v.clone());
@@ -191,6 +255,41 @@ pub fn coordinate_accelerations(
 struct Outcome {
     qdd: Vec<f64>,
     constraint: Vec<f64>,
+    /// `z'` of the added states.
+    zdot: Vec<f64>,
+}
+
+/// Every expression of the canonical form reads only the state `(q, u, z)`, the inputs, the
+/// parameters and `t` (prescribed coordinates substituted; with quasi-speeds no `q'` left).
+fn check_canonical_symbols(ctx: &Context, eom: &EquationsOfMotion, label: &str) {
+    let mut allowed: Vec<ExprId> = eom.coordinates.clone();
+    allowed.extend(&eom.speeds);
+    allowed.extend(&eom.added_states);
+    allowed.extend(&eom.inputs);
+    allowed.extend(&eom.parameters);
+    allowed.push(ctx.time());
+    let mut roots: Vec<ExprId> = eom.mass_matrix.iter().flatten().copied().collect();
+    roots.extend(&eom.forcing);
+    roots.extend(&eom.kinematics);
+    roots.extend(&eom.added_rates);
+    for e in roots {
+        for s in ctx.free_symbols(e) {
+            let x = ctx.symbol_info(s).expr();
+            assert!(
+                allowed.contains(&x),
+                "{label} by {}: `{}` in `{}` is not a state, input, parameter or t",
+                eom.method.name(),
+                ctx.symbol_name(s),
+                hamel_sym::to_text(ctx, e)
+            );
+        }
+    }
+    for p in &eom.inputs {
+        assert!(
+            !eom.parameters.contains(p),
+            "{label}: an input among the parameters"
+        );
+    }
 }
 
 fn run(case: &Case, method: Method, seed: u64) -> Outcome {
@@ -201,8 +300,8 @@ fn run(case: &Case, method: Method, seed: u64) -> Outcome {
         .unwrap_or_else(|e| panic!("{}: {e}", case.label));
     let eom = derive(&mut ctx, &sys, method)
         .unwrap_or_else(|e| panic!("{} by {}: {e}", case.label, method.name()));
-    let mut rng = SplitMix(seed);
-    let state = random_state(&mut ctx, &sys, &mut rng);
+    let mut rng = SplitMix64::new(seed);
+    let state = sys.random_state(&mut ctx, &mut rng);
     let mut v: HashMap<SymbolId, f64> = state.0.into_iter().collect();
     // Parameters that are zero in the file (applied forces, say) get random values, so that
     // every term is exercised.
@@ -211,10 +310,20 @@ fn run(case: &Case, method: Method, seed: u64) -> Outcome {
             v.insert(ctx.symbol_id(p.symbol).unwrap(), rng.uniform(0.5, 1.5));
         }
     }
+    check_canonical_symbols(&ctx, &eom, &case.label);
+    assert_eq!(eom.added_states.len(), sys.added_states.len());
+    assert_eq!(eom.added_rates.len(), sys.added_states.len());
+    assert_eq!(eom.inputs.len(), eom.input_values.len());
     let (qdd, _) = coordinate_accelerations(&mut ctx, &eom, &mut v);
     let forces: Vec<ExprId> = eom.constraint_forces.iter().map(|c| c.force).collect();
-    let constraint = eval(&ctx, &forces, &Values(v));
-    Outcome { qdd, constraint }
+    let vals = Values(v);
+    let constraint = eval(&ctx, &forces, &vals);
+    let zdot = eval(&ctx, &eom.added_rates, &vals);
+    Outcome {
+        qdd,
+        constraint,
+        zdot,
+    }
 }
 
 fn close(a: &[f64], b: &[f64]) -> bool {
@@ -243,6 +352,15 @@ fn every_method_agrees_with_every_other_on_every_model() {
                     r.qdd
                 );
                 assert!(
+                    close(&r0.zdot, &r.zdot),
+                    "{} (seed {seed}): added-state rates by {} {:?} vs {} {:?}",
+                    case.label,
+                    m0.name(),
+                    r0.zdot,
+                    m.name(),
+                    r.zdot
+                );
+                assert!(
                     close(&r0.constraint, &r.constraint),
                     "{} (seed {seed}): constraint forces by {} {:?} vs {} {:?}",
                     case.label,
@@ -268,8 +386,8 @@ fn double_pendulum_matches_closed_form() {
         let mut ctx = Context::new();
         let sys = case.model.build(&mut ctx, &case.opts).unwrap();
         let eom = derive(&mut ctx, &sys, method).unwrap();
-        let mut rng = SplitMix(7);
-        let state = random_state(&mut ctx, &sys, &mut rng);
+        let mut rng = SplitMix64::new(7);
+        let state = sys.random_state(&mut ctx, &mut rng);
         let mut v: HashMap<SymbolId, f64> = state.0.into_iter().collect();
         let (qdd, _) = coordinate_accelerations(&mut ctx, &eom, &mut v);
         let val = |ctx: &Context, n: &str| v[&ctx.symbol_id(ctx.lookup(n).unwrap()).unwrap()];
