@@ -589,13 +589,13 @@ mod tests {
         let e = hamel_sym::parse(&mut c, "atan2(w, u)").unwrap();
         let f = hamel_sym::parse(&mut c, "atan2(w, l)").unwrap();
         let (w, u, l) = (c.lookup("w"), c.lookup("u"), c.lookup("l"));
-        let speed = parse_unit("m/s").unwrap();
+        let speed = parse_unit("m/s").unwrap().dim;
         let dim = |s: SymbolId| {
             let x = Some(c.symbol_info(s).expr());
             if x == w || x == u {
                 Some(speed)
             } else if x == l {
-                Some(parse_unit("m").unwrap())
+                Some(parse_unit("m").unwrap().dim)
             } else {
                 None
             }
