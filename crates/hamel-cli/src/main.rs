@@ -17,6 +17,7 @@ mod modes_cmd;
 mod run_cmd;
 mod simulate_cmd;
 mod stability_cmd;
+mod trim_cmd;
 
 /// Equations of motion, derived symbolically.
 #[derive(Parser, Debug)]
@@ -50,6 +51,10 @@ enum Commands {
     Chart(stability_cmd::ChartArgs),
     /// Run a case file: a model and a list of analyses, into one output folder.
     Run(run_cmd::RunArgs),
+    /// Equilibrium with chosen unknowns (states, inputs, parameters), then A and B there.
+    Trim(trim_cmd::TrimArgs),
+    /// The state-space matrices A = dx'/dx and B = dx'/dw at a state.
+    Linearize(trim_cmd::LinearizeArgs),
 }
 
 fn main() -> ExitCode {
@@ -80,6 +85,8 @@ fn main() -> ExitCode {
         Commands::Boundary(args) => stability_cmd::run_boundary(args),
         Commands::Chart(args) => stability_cmd::run_chart(args),
         Commands::Run(args) => run_cmd::run(args),
+        Commands::Trim(args) => trim_cmd::run_trim(args),
+        Commands::Linearize(args) => trim_cmd::run_linearize(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

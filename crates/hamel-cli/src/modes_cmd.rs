@@ -6,6 +6,7 @@
 use crate::model_args::{out_dir, prepare_parent, ModelArgs, OutArgs};
 use clap::Args;
 use hamel::analysis::modes::{modes, ModesSettings};
+use hamel::format::fmt_sig;
 use hamel::results::OutputDir;
 use std::error::Error;
 
@@ -40,16 +41,16 @@ pub fn run(args: ModesArgs) -> Result<(), Box<dyn Error>> {
     } else {
         println!(
             "{:>14} {:>14} {:>12} {:>10}  stability",
-            "Re", "Im", "freq [Hz]", "zeta"
+            "Re [1/s]", "Im [rad/s]", "freq [Hz]", "zeta"
         );
         for m in &rep.result.modes {
             println!(
-                "{:>14.6e} {:>14.6e} {:>12.6} {:>10.6}  {:?}",
-                m.eigenvalue.re,
-                m.eigenvalue.im,
-                m.damped_frequency_hz,
-                m.damping_ratio,
-                m.stability
+                "{:>14} {:>14} {:>12} {:>10}  {}",
+                fmt_sig(m.eigenvalue.re, 7),
+                fmt_sig(m.eigenvalue.im, 7),
+                fmt_sig(m.damped_frequency_hz, 7),
+                fmt_sig(m.damping_ratio, 6),
+                format!("{:?}", m.stability).to_lowercase()
             );
         }
         println!(

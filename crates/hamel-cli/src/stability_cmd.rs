@@ -25,6 +25,7 @@ use hamel::analysis::sweep::sweep;
 use hamel::analysis::sweep::DEFAULT_SWEEP_POINTS;
 use hamel::analysis::AnalysisError;
 use hamel::case::BoundaryJob;
+use hamel::format::{fmt_quantity_sig, fmt_sig};
 use hamel::progress::ProgressBar;
 use hamel::results::OutputDir;
 use hamel::session::Session;
@@ -193,8 +194,11 @@ pub fn run_boundary(args: BoundaryArgs) -> Result<(), Box<dyn Error>> {
                 format!(" ({})", c.detail)
             };
             println!(
-                "{name} = {:.10e}  {}{detail}, {}, frequency {:.6e} Hz",
-                c.value, c.kind, c.direction, c.frequency
+                "{name} = {}  {}{detail}, {}, frequency {} Hz",
+                fmt_quantity_sig(c.value, &rep.unit, 10),
+                c.kind,
+                c.direction,
+                fmt_sig(c.frequency, 7)
             );
         }
     }

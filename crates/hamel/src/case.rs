@@ -63,11 +63,13 @@ use crate::analysis::compose::{
     boundary_curve, compare, linear_form, BoundaryCurveSpec, CompareRun,
 };
 use crate::analysis::floquet::{floquet, FloquetSettings};
+use crate::analysis::linearize::linearize;
 use crate::analysis::modes::{modes, ModesSettings};
 use crate::analysis::point::{PointAnalysis, StabilityAnalysis, WithAnalysis};
 use crate::analysis::simulate::{simulate, SimulateOptions};
 use crate::analysis::sweep::sweep;
 use crate::analysis::sweep::DEFAULT_SWEEP_POINTS;
+use crate::analysis::trim::{trim, TrimSettings};
 use crate::analysis::AnalysisError;
 use crate::format::fmt_sig;
 use crate::results::{OutputDir, OutputError};
@@ -278,10 +280,17 @@ pub enum AnalysisSpec {
     BoundaryCurve(BoundaryCurveEntry, StabilityAnalysis),
     LinearForm(LinearFormSpec),
     Compare(CompareSpec, SimulateOptions),
+    Trim(TrimSettings),
+    Linearize(LinearizeSpec),
 }
 
+/// `linearize`: `A` and `B` at the initial state (no options).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearizeSpec {}
+
 /// The kinds of analysis entries, with a line each for messages.
-pub const KINDS: [&str; 9] = [
+pub const KINDS: [&str; 11] = [
     "simulate",
     "modes",
     "floquet",
@@ -291,6 +300,8 @@ pub const KINDS: [&str; 9] = [
     "boundary_curve",
     "linear_form",
     "compare",
+    "trim",
+    "linearize",
 ];
 
 impl AnalysisSpec {
@@ -306,6 +317,8 @@ impl AnalysisSpec {
             AnalysisSpec::BoundaryCurve(..) => "boundary_curve",
             AnalysisSpec::LinearForm(_) => "linear_form",
             AnalysisSpec::Compare(..) => "compare",
+            AnalysisSpec::Trim(_) => "trim",
+            AnalysisSpec::Linearize(_) => "linearize",
         }
     }
 }
@@ -375,6 +388,15 @@ pub enum Outcome {
     Compared {
         /// `(label, panel, envelope growth 1/s)`.
         runs: Vec<(String, String, f64)>,
+    },
+    Trimmed {
+        /// `(name, value, unit)` of each unknown.
+        unknowns: Vec<(String, f64, String)>,
+    },
+    Linearized {
+        states: usize,
+        inputs: usize,
+        residual: f64,
     },
     Failed {
         error: String,
@@ -469,6 +491,22 @@ impl std::fmt::Display for Outcome {
                     .collect();
                 write!(f, "{}", s.join("; "))
             }
+            Outcome::Trimmed { unknowns } => {
+                let s: Vec<String> = unknowns
+                    .iter()
+                    .map(|(n, v, u)| crate::format::fmt_assignment(n, *v, u))
+                    .collect();
+                write!(f, "trimmed: {}", s.join(", "))
+            }
+            Outcome::Linearized {
+                states,
+                inputs,
+                residual,
+            } => write!(
+                f,
+                "A: {states}×{states}, B: {states}×{inputs}, max |x'| = {} at the point",
+                fmt_sig(*residual, 3)
+            ),
             Outcome::Failed { error } => write!(f, "FAILED: {error}"),
         }
     }
@@ -760,6 +798,14 @@ fn read_entry(
         "linear_form" => (
             r.part().map(AnalysisSpec::LinearForm),
             vec![fields_of::<LinearFormSpec>()],
+        ),
+        "trim" => (
+            r.part().map(AnalysisSpec::Trim),
+            vec![fields_of::<TrimSettings>()],
+        ),
+        "linearize" => (
+            r.part().map(AnalysisSpec::Linearize),
+            vec![fields_of::<LinearizeSpec>()],
         ),
         "compare" => {
             let c = r.part::<CompareSpec>();
@@ -1309,6 +1355,28 @@ impl Case {
                 lf.write(dir, name).map_err(wrap)?;
                 Outcome::LinearForm {
                     lines: lf.lines.clone(),
+                }
+            }
+            AnalysisSpec::Trim(t) => {
+                let (session, x0) = load(&setup)?;
+                let rep = trim(&session, &x0, &session.params, t).map_err(wrap)?;
+                dir.write_json(&format!("{name}.json"), &rep.json())?;
+                dir.write_text(&format!("{name}.txt"), &rep.text())?;
+                let ss = linearize(&session, &rep.state, &rep.parameters).map_err(wrap)?;
+                ss.write(dir, &format!("{name}-state-space"))
+                    .map_err(wrap)?;
+                Outcome::Trimmed {
+                    unknowns: rep.unknowns,
+                }
+            }
+            AnalysisSpec::Linearize(_) => {
+                let (session, x0) = load(&setup)?;
+                let ss = linearize(&session, &x0, &session.params).map_err(wrap)?;
+                ss.write(dir, name).map_err(wrap)?;
+                Outcome::Linearized {
+                    states: ss.state_names.len(),
+                    inputs: ss.input_names.len(),
+                    residual: ss.residual,
                 }
             }
             AnalysisSpec::Compare(c, o) => {

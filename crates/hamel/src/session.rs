@@ -226,7 +226,15 @@ impl ModelCache {
         let mut scratch = Context::new();
         let built = derived.model.build(&mut scratch, &build_options(spec))?;
         let names = derived.compiled.param_names();
-        let defaults = |n: &str| built.parameter(n).and_then(|p| p.value);
+        let defaults = |n: &str| {
+            built.parameter(n).and_then(|p| p.value).or_else(|| {
+                built
+                    .inputs
+                    .iter()
+                    .find(|i| i.name == n)
+                    .and_then(|i| i.value)
+            })
+        };
         // the build step has already applied and checked `--set`; bind what it produced, and
         // report parameters still without a value (introduced by a prescription, say)
         let overrides: Vec<(String, f64)> = spec
@@ -314,6 +322,13 @@ impl Session {
         self.system
             .parameter(name)
             .and_then(|p| p.unit.clone())
+            .or_else(|| {
+                self.system
+                    .inputs
+                    .iter()
+                    .find(|i| i.name == name)
+                    .and_then(|i| i.unit.clone())
+            })
             .filter(|u| u != "1")
             .unwrap_or_default()
     }

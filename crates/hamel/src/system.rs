@@ -1,10 +1,13 @@
 //! Compiled equations of motion: [`EquationsOfMotion`] → flat tapes → [`Dynamics`].
 //!
-//! The state is `x = [q, u]` (free coordinates, then speeds); the right-hand side is
-//! `q' = G(q) u` (the kinematics) and `u' = M(q, t)⁻¹ f(q, u, t)`. Parameters are passed in
-//! the order of [`CompiledSystem::param_names`]. Exact state Jacobians come from symbolic
-//! derivatives compiled into a second tape:
-//! `∂u'/∂x_k = M⁻¹ (∂f/∂x_k − (∂M/∂x_k) u')`.
+//! The state is `x = [q, u, z]` (free coordinates, speeds, then the added first-order states
+//! of the model's `[states]` table); the right-hand side is `q' = G(q) u` (the kinematics),
+//! `u' = M(q, t)⁻¹ f(q, u, z, w, t)` and `z' = g(q, u, z, w, t)`. The parameter vector is the
+//! model's parameters followed by its named inputs `w` (controls, loads), in the order of
+//! [`CompiledSystem::param_names`]: inputs are bound, set and swept like parameters, and
+//! [`CompiledSystem::input_matrix_into`] gives `B = ∂x'/∂w`. Exact state Jacobians come from
+//! symbolic derivatives compiled into a second tape:
+//! `∂u'/∂x_k = M⁻¹ (∂f/∂x_k − (∂M/∂x_k) u')`, and likewise for the inputs.
 //!
 //! A singular mass matrix at a state makes the derivative non-finite (NaN): the integrators
 //! report the time and the state, and [`CompiledSystem::check_mass_matrix`] names the
@@ -46,17 +49,27 @@ pub enum SystemError {
 pub struct CompiledSystem {
     name: String,
     n: usize,
+    /// added first-order states
+    nz: usize,
     coordinate_names: Vec<String>,
     speed_names: Vec<String>,
+    added_state_names: Vec<String>,
+    /// parameters, then inputs
     param_names: Vec<String>,
-    /// inputs `[t, q, u, p, h]`, outputs `[M (n×n row-major), f (n), q' (n)]`, where `h` are
+    /// number of inputs (the last `ni` entries of the parameter vector)
+    ni: usize,
+    /// inputs `[t, q, u, z, p, w]`, outputs `∂f/∂w (n×ni)`, `∂M/∂w_k (ni·n×n)`,
+    /// `∂q'/∂w (n×ni)`, `∂z'/∂w (nz×ni)`
+    input_jac: Option<Tape>,
+    /// inputs `[t, q, u, z, p, w, h]`, outputs `[M (n×n row-major), f (n), q' (n), z' (nz)]`, where `h` are
     /// the parameter-only subexpressions, computed once per parameter set by `hoisted`
     rhs: Tape,
     /// inputs `p`, outputs `h`
     hoisted: Tape,
     /// identifies this system's hoisted values in the per-thread cache
     id: usize,
-    /// inputs `[t, q, u, p]`, outputs `[∂f/∂x (n×2n), ∂M/∂x_k for k < 2n (2n·n×n), ∂q'/∂x (n×2n)]`
+    /// inputs `[t, q, u, z, p, w]`, outputs `[∂f/∂x (n×N), ∂M/∂x_k for k < N (N·n×n),
+    /// ∂q'/∂x (n×N), ∂z'/∂x (nz×N)]` with `N = 2n + nz`
     jac: Option<Tape>,
     /// inputs `[t, q, u, u', p]`, outputs the constraint forces of prescribed coordinates
     constraints: Option<Tape>,
@@ -170,7 +183,12 @@ impl CompiledSystem {
         jacobian: bool,
     ) -> Result<CompiledSystem, SystemError> {
         let n = eom.ndof();
+        let nz = eom.added_states.len();
+        let ni = eom.inputs.len();
         let name = eom.name.clone();
+        // parameters, then inputs: one vector the tapes read
+        let mut params_all = eom.parameters.clone();
+        params_all.extend_from_slice(&eom.inputs);
         let err = |source| SystemError::Compile {
             model: name.clone(),
             source,
@@ -178,19 +196,21 @@ impl CompiledSystem {
         let mut inputs = vec![ctx.time()];
         inputs.extend_from_slice(&eom.coordinates);
         inputs.extend_from_slice(&eom.speeds);
-        inputs.extend_from_slice(&eom.parameters);
-        let mut outputs: Vec<ExprId> = Vec::with_capacity(n * n + 2 * n);
+        inputs.extend_from_slice(&eom.added_states);
+        inputs.extend_from_slice(&params_all);
+        let mut outputs: Vec<ExprId> = Vec::with_capacity(n * n + 2 * n + nz);
         for row in &eom.mass_matrix {
             outputs.extend_from_slice(row);
         }
         outputs.extend_from_slice(&eom.forcing);
         outputs.extend_from_slice(&eom.kinematics);
+        outputs.extend_from_slice(&eom.added_rates);
         // expanded polynomials (kinetic energies in inertial coordinates) compile to far fewer
         // operations once their common factors are pulled out
         let outputs = ctx.horner_many(&outputs);
         let (outputs, hoisted_exprs, hoisted_syms) =
-            hoist_parameter_parts(ctx, &outputs, &eom.parameters);
-        let hoisted = Tape::compile(ctx, &eom.parameters, &hoisted_exprs).map_err(err)?;
+            hoist_parameter_parts(ctx, &outputs, &params_all);
+        let hoisted = Tape::compile(ctx, &params_all, &hoisted_exprs).map_err(err)?;
         let mut rhs_inputs = inputs.clone();
         rhs_inputs.extend_from_slice(&hoisted_syms);
         let rhs = Tape::compile(ctx, &rhs_inputs, &outputs).map_err(err)?;
@@ -200,26 +220,10 @@ impl CompiledSystem {
                 .coordinates
                 .iter()
                 .chain(eom.speeds.iter())
+                .chain(eom.added_states.iter())
                 .copied()
                 .collect();
-            let mut jout = Vec::with_capacity(2 * n * n * (n + 2));
-            for &fi in &eom.forcing {
-                for &xk in &state {
-                    jout.push(ctx.diff(fi, xk));
-                }
-            }
-            for &xk in &state {
-                for row in &eom.mass_matrix {
-                    for &mij in row {
-                        jout.push(ctx.diff(mij, xk));
-                    }
-                }
-            }
-            for &ki in &eom.kinematics {
-                for &xk in &state {
-                    jout.push(ctx.diff(ki, xk));
-                }
-            }
+            let jout = derivative_outputs(ctx, eom, &state);
             let linear = ctx.topo_order(&jout).iter().all(|e| !state.contains(e));
             let jout = ctx.horner_many(&jout);
             Some((Tape::compile(ctx, &inputs, &jout).map_err(err)?, linear))
@@ -230,6 +234,13 @@ impl CompiledSystem {
             Some((tape, linear)) => (Some(tape), Some(linear)),
             None => (None, None),
         };
+        let input_jac = if ni > 0 {
+            let jout = derivative_outputs(ctx, eom, &eom.inputs);
+            let jout = ctx.horner_many(&jout);
+            Some(Tape::compile(ctx, &inputs, &jout).map_err(err)?)
+        } else {
+            None
+        };
 
         let (constraints, constraint_names) = if eom.constraint_forces.is_empty() {
             (None, Vec::new())
@@ -237,11 +248,12 @@ impl CompiledSystem {
             let mut cin = vec![ctx.time()];
             cin.extend_from_slice(&eom.coordinates);
             cin.extend_from_slice(&eom.speeds);
+            cin.extend_from_slice(&eom.added_states);
             for &u in &eom.speeds {
                 let s = ctx.symbol_id(u).expect("speed is a symbol");
                 cin.push(ctx.derivative_of_symbol(s, 1));
             }
-            cin.extend_from_slice(&eom.parameters);
+            cin.extend_from_slice(&params_all);
             let cout: Vec<ExprId> = eom.constraint_forces.iter().map(|c| c.force).collect();
             let names = eom
                 .constraint_forces
@@ -265,9 +277,13 @@ impl CompiledSystem {
         Ok(CompiledSystem {
             name: eom.name.clone(),
             n,
+            nz,
             coordinate_names: names(&eom.coordinates),
             speed_names: names(&eom.speeds),
-            param_names: names(&eom.parameters),
+            added_state_names: names(&eom.added_states),
+            param_names: names(&params_all),
+            ni,
+            input_jac,
             rhs,
             hoisted,
             id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
@@ -296,6 +312,46 @@ impl CompiledSystem {
     /// Names of the speeds (`r'` for ordinary coordinates, `u`, `p` … for quasi-velocities).
     pub fn speed_names(&self) -> &[String] {
         &self.speed_names
+    }
+
+    /// Names of the added first-order states (after the speeds in the state vector).
+    pub fn added_state_names(&self) -> &[String] {
+        &self.added_state_names
+    }
+
+    /// Names of the inputs: the last [`CompiledSystem::ninputs`] entries of
+    /// [`CompiledSystem::param_names`].
+    pub fn input_names(&self) -> &[String] {
+        &self.param_names[self.param_names.len() - self.ni..]
+    }
+
+    /// Number of inputs.
+    pub fn ninputs(&self) -> usize {
+        self.ni
+    }
+
+    /// The input matrix `B = ∂x'/∂w` at a state (`nstates × ninputs`, row-major), exact.
+    pub fn input_matrix_into(&self, t: f64, x: &[f64], p: &[f64], b: &mut [f64]) {
+        let n = self.n;
+        let m = 2 * n + self.nz;
+        let ni = self.ni;
+        let Some(tape) = &self.input_jac else {
+            return;
+        };
+        let mut dx = vec![0.0; m];
+        self.rhs_into(t, x, p, &mut dx);
+        SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
+            self.fill_inputs(&mut s.inputs, t, x, p);
+            ensure(&mut s.work, tape.work_len().max(self.rhs.work_len()));
+            let nj = tape.num_outputs();
+            ensure(&mut s.tmp, nj);
+            tape.eval(&s.inputs, &mut s.work[..], &mut s.tmp[..nj]);
+            let singular = !self.eval_and_factor(s, t, x, p);
+            let tmp = s.tmp[..nj].to_vec();
+            let lu = s.lu.as_ref().map(|l| &l.1);
+            combine_derivatives(n, self.nz, ni, &dx[n..2 * n], &tmp, singular, lu, b);
+        })
     }
 
     /// Names of the constraint forces of prescribed coordinates (`Q_theta`).
@@ -463,7 +519,7 @@ impl CompiledSystem {
         let n = self.n;
         let mut inputs = vec![t];
         inputs.extend_from_slice(x);
-        inputs.extend_from_slice(&dx[n..]);
+        inputs.extend_from_slice(&dx[n..2 * n]);
         inputs.extend_from_slice(p);
         tape.eval_to_vec(&inputs)
     }
@@ -471,7 +527,7 @@ impl CompiledSystem {
 
 impl Dynamics for CompiledSystem {
     fn nstates(&self) -> usize {
-        2 * self.n
+        2 * self.n + self.nz
     }
 
     fn nparams(&self) -> usize {
@@ -484,6 +540,8 @@ impl Dynamics for CompiledSystem {
             let s = &mut *s.borrow_mut();
             let regular = self.eval_and_factor(s, t, x, p);
             dx[..n].copy_from_slice(&s.out[n * n + n..n * n + 2 * n]);
+            dx[2 * n..2 * n + self.nz]
+                .copy_from_slice(&s.out[n * n + 2 * n..n * n + 2 * n + self.nz]);
             let ud = &mut dx[n..2 * n];
             ud.copy_from_slice(&s.out[n * n..n * n + n]);
             match (&s.lu, regular) {
@@ -497,6 +555,7 @@ impl Dynamics for CompiledSystem {
         self.coordinate_names
             .iter()
             .chain(self.speed_names.iter())
+            .chain(self.added_state_names.iter())
             .cloned()
             .collect()
     }
@@ -510,7 +569,7 @@ impl Jacobian for CompiledSystem {
     /// Exact Jacobian when compiled with `jacobian = true`; central differences otherwise.
     fn jacobian_into(&self, t: f64, x: &[f64], p: &[f64], jac: &mut [f64]) {
         let n = self.n;
-        let m = 2 * n;
+        let m = 2 * n + self.nz;
         let Some(jt) = &self.jac else {
             let mut xp = x.to_vec();
             let mut fp = vec![0.0; m];
@@ -539,35 +598,84 @@ impl Jacobian for CompiledSystem {
             jt.eval(&s.inputs, &mut s.work[..], &mut s.tmp[..nj]);
             // mass matrix factorisation at this state
             let singular = !self.eval_and_factor(s, t, x, p);
-            let ud = &dx[n..];
-            let dfdx = &s.tmp[..n * m];
-            let dmdx = &s.tmp[n * m..n * m + m * n * n];
-            let dkdx = &s.tmp[n * m + m * n * n..];
-            // kinematic rows
-            for i in 0..n {
-                jac[i * m..(i + 1) * m].copy_from_slice(&dkdx[i * m..(i + 1) * m]);
-            }
-            // dynamic rows, one column at a time
-            let mut col = vec![0.0; n];
-            for k in 0..m {
-                for i in 0..n {
-                    let mut v = dfdx[i * m + k];
-                    let dm = &dmdx[k * n * n + i * n..k * n * n + (i + 1) * n];
-                    for j in 0..n {
-                        v -= dm[j] * ud[j];
-                    }
-                    col[i] = v;
-                }
-                if singular {
-                    col.iter_mut().for_each(|v| *v = f64::NAN);
-                } else {
-                    s.lu.as_ref().expect("factored").1.solve_in_place(&mut col);
-                }
-                for i in 0..n {
-                    jac[(n + i) * m + k] = col[i];
-                }
-            }
+            let tmp = std::mem::take(&mut s.tmp);
+            let lu = s.lu.as_ref().map(|l| &l.1);
+            combine_derivatives(n, self.nz, m, &dx[n..2 * n], &tmp[..nj], singular, lu, jac);
+            s.tmp = tmp;
         })
+    }
+}
+
+/// The derivatives of every output of the equations with respect to `vars` (states or
+/// inputs), in the layout [`combine_derivatives`] reads:
+/// `[∂f/∂v (n×K), ∂M/∂v_k (K·n×n), ∂q'/∂v (n×K), ∂z'/∂v (nz×K)]`.
+fn derivative_outputs(ctx: &mut Context, eom: &EquationsOfMotion, vars: &[ExprId]) -> Vec<ExprId> {
+    let n = eom.ndof();
+    let k = vars.len();
+    let mut out = Vec::with_capacity(n * k * (n + 2) + eom.added_rates.len() * k);
+    for &fi in &eom.forcing {
+        for &v in vars {
+            out.push(ctx.diff(fi, v));
+        }
+    }
+    for &v in vars {
+        for row in &eom.mass_matrix {
+            for &mij in row {
+                out.push(ctx.diff(mij, v));
+            }
+        }
+    }
+    for &ki in eom.kinematics.iter().chain(eom.added_rates.iter()) {
+        for &v in vars {
+            out.push(ctx.diff(ki, v));
+        }
+    }
+    out
+}
+
+/// Assemble `∂x'/∂v` (`(2n + nz) × k`, row-major, into `out`) from the compiled derivatives
+/// `d` (layout of [`derivative_outputs`]): kinematic and added-state rows directly, the
+/// dynamic rows as `M⁻¹ (∂f/∂v_j − (∂M/∂v_j) u')`.
+#[allow(clippy::too_many_arguments)]
+fn combine_derivatives(
+    n: usize,
+    nz: usize,
+    k: usize,
+    ud: &[f64],
+    d: &[f64],
+    singular: bool,
+    lu: Option<&Lu>,
+    out: &mut [f64],
+) {
+    let dfdv = &d[..n * k];
+    let dmdv = &d[n * k..n * k + k * n * n];
+    let dkdv = &d[n * k + k * n * n..];
+    // kinematic rows, then the added-state rows
+    for i in 0..n {
+        out[i * k..(i + 1) * k].copy_from_slice(&dkdv[i * k..(i + 1) * k]);
+    }
+    for i in 0..nz {
+        out[(2 * n + i) * k..(2 * n + i + 1) * k]
+            .copy_from_slice(&dkdv[(n + i) * k..(n + i + 1) * k]);
+    }
+    // dynamic rows, one column at a time
+    let mut col = vec![0.0; n];
+    for j in 0..k {
+        for i in 0..n {
+            let mut v = dfdv[i * k + j];
+            let dm = &dmdv[j * n * n + i * n..j * n * n + (i + 1) * n];
+            for l in 0..n {
+                v -= dm[l] * ud[l];
+            }
+            col[i] = v;
+        }
+        match (singular, lu) {
+            (false, Some(lu)) => lu.solve_in_place(&mut col),
+            _ => col.iter_mut().for_each(|v| *v = f64::NAN),
+        }
+        for i in 0..n {
+            out[(n + i) * k + j] = col[i];
+        }
     }
 }
 

@@ -14,10 +14,12 @@ pub mod boundary;
 pub mod chart;
 pub mod compose;
 pub mod floquet;
+pub mod linearize;
 pub mod modes;
 pub mod point;
 pub mod simulate;
 pub mod sweep;
+pub mod trim;
 
 use crate::plot::PlotError;
 use crate::results::OutputError;
@@ -54,6 +56,12 @@ pub enum AnalysisError {
         model: String,
         #[source]
         source: hamel_num::floquet::FloquetError,
+    },
+    #[error("trim of `{model}`: {source}")]
+    Trim {
+        model: String,
+        #[source]
+        source: hamel_num::trim::TrimError,
     },
     #[error("`{model}` depends explicitly on time (prescribed motion or t in the model), so it has no equilibrium to take modes about; {advice}")]
     TimeDependent { model: String, advice: String },

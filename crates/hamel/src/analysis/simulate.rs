@@ -168,8 +168,14 @@ pub fn state_units(session: &Session) -> Vec<String> {
     };
     let names = session.state_names();
     let mut units: Vec<String> = names[..n].iter().map(|c| coord_unit(c)).collect();
+    let added: Vec<String> = session
+        .system
+        .added_states
+        .iter()
+        .map(|z| z.unit.clone().unwrap_or_default())
+        .collect();
     let quasi = session.eom.method == hamel_mech::Method::Quasi;
-    for s in &names[n..] {
+    for s in &names[n..2 * n] {
         let u = if quasi {
             String::new()
         } else {
@@ -183,6 +189,7 @@ pub fn state_units(session: &Session) -> Vec<String> {
         };
         units.push(u);
     }
+    units.extend(added);
     units
 }
 
