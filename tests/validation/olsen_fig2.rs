@@ -11,28 +11,40 @@ use hamel_num::boundary::BoundaryOptions;
 use hamel_num::mathieu::{characteristic_value, Characteristic};
 
 /// M. Abramowitz and I. A. Stegun, Handbook of Mathematical Functions (NBS AMS 55, 1964),
-/// Table 20.1 "Characteristic values, joining factors, some critical values", q = 1 and 5, to
-/// 9 decimals (the same values as `scipy.special.mathieu_a`/`mathieu_b` rounded); tolerance
-/// 6e-10 = rounding of the 9th decimal plus 1e-10.
-const TABLE_20_1: &[(Characteristic, f64, f64)] = &[
-    (Characteristic::A(0), 1.0, -0.455138604),
-    (Characteristic::B(1), 1.0, -0.110248817),
-    (Characteristic::A(1), 1.0, 1.859108073),
-    (Characteristic::B(2), 1.0, 3.917024773),
-    (Characteristic::A(2), 1.0, 4.371300983),
-    (Characteristic::A(0), 5.0, -5.800046021),
-    (Characteristic::B(1), 5.0, -5.790080599),
-    (Characteristic::A(1), 5.0, 1.858187542),
-    (Characteristic::B(2), 5.0, 2.099460445),
-    (Characteristic::A(2), 5.0, 7.449109740),
-];
+/// Table 20.1, q = 1 and 5, to 9 decimals: `tests/data/abramowitz-stegun-table-20.1.csv`
+/// (citation, units and the tolerance 6e-10 = rounding of the 9th decimal plus 1e-10 in its
+/// header), as `(characteristic, q, value)` and the tolerance.
+fn table_20_1() -> (Vec<(Characteristic, f64, f64)>, f64) {
+    let t =
+        hamel_validation::tables::mathieu_characteristic_values().unwrap_or_else(|e| panic!("{e}"));
+    let rows = t
+        .rows
+        .into_iter()
+        .map(|row| {
+            let (kind, r) = row.name.split_at(1);
+            let r: usize = r
+                .parse()
+                .unwrap_or_else(|_| panic!("order of `{}`", row.name));
+            let c = match kind {
+                "a" => Characteristic::A(r),
+                "b" => Characteristic::B(r),
+                _ => panic!("no characteristic value `{}`", row.name),
+            };
+            (c, row.q, row.value)
+        })
+        .collect();
+    let tol = t.tolerance;
+    (rows, tol)
+}
 
 #[test]
 fn reference_routine_against_abramowitz_stegun_table_20_1() {
-    for &(c, q, v) in TABLE_20_1 {
+    let (table, tol) = table_20_1();
+    assert_eq!(table.len(), 10);
+    for (c, q, v) in table {
         let a = characteristic_value(c, q).unwrap();
         assert!(
-            (a - v).abs() < 6e-10,
+            (a - v).abs() < tol,
             "{}({q}) = {a:.12}, A&S table 20.1: {v}",
             c.name()
         );
@@ -58,7 +70,8 @@ fn floquet_traced_transition_curves_are_the_characteristic_values() {
             ..BoundaryOptions::default()
         };
         let rep = boundaries(&settings, &s, &[0.0, 0.0], &p, "a", -7.0, 8.0, &opts).unwrap();
-        let want: Vec<(Characteristic, f64)> = TABLE_20_1
+        let (table, tol) = table_20_1();
+        let want: Vec<(Characteristic, f64)> = table
             .iter()
             .filter(|t| t.1 == q)
             .map(|t| (t.0, t.2))
@@ -78,7 +91,7 @@ fn floquet_traced_transition_curves_are_the_characteristic_values() {
                 c.value
             );
             assert!(
-                (c.value - table).abs() < 1.1e-9,
+                (c.value - table).abs() < tol + 5e-10,
                 "{}({q}): Floquet {:.12} vs A&S {table}",
                 which.name(),
                 c.value

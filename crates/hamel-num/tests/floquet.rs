@@ -2,11 +2,17 @@
 //! long-time growth, shooting for a forced orbit with a closed form, and error cases.
 //!
 //! Reference: M. Abramowitz & I. A. Stegun (eds.), *Handbook of Mathematical Functions*,
-//! NBS AMS 55 (1964), Table 20.1 "Characteristic values, joining factors, some critical
-//! values" (Blanch & Rhodes), characteristic values a_r(q), b_r(q) to 9 decimals, for the
-//! Mathieu equation y'' + (a - 2q cos 2t) y = 0. Every tabulated value used here is also
-//! recomputed below by an independent method (eigenvalues of the truncated tridiagonal
-//! matrices of the Fourier-coefficient recurrences, by Sturm bisection).
+//! NBS AMS 55 (1964), Table 20.1, characteristic values a_r(q), b_r(q) to 9 decimals for the
+//! Mathieu equation y'' + (a - 2q cos 2t) y = 0, read from `tests/data/abramowitz-stegun-table-20.1.csv`
+//! (citation, units, tolerance and provenance in its header). Every tabulated value is also
+//! recomputed here by a method independent of the Fourier recurrences of
+//! `hamel_num::mathieu`: shooting on the half period (the parity of the periodic solutions at
+//! t = π/2), by plain integration of the ODE and bisection in a; that method also checks the
+//! reference routine `hamel_num::mathieu` beyond the table.
+
+#[allow(dead_code)]
+#[path = "../../hamel-validation/src/tables.rs"]
+mod tables;
 
 use hamel_num::floquet::{
     check_period, floquet, floquet_with_jacobian, FloquetError, FloquetMethod, FloquetOptions,
@@ -25,145 +31,192 @@ fn tight() -> FloquetOptions {
     }
 }
 
-// ---------- independent method: characteristic values from the Fourier recurrences ----------
+// ---------- independent method: shooting on the half period ----------
 
-/// Eigenvalues (ascending) of the symmetric tridiagonal matrix (diag d, off-diagonal e) by
-/// Sturm-sequence bisection.
-fn tridiagonal_eigenvalues(d: &[f64], e: &[f64]) -> Vec<f64> {
-    let n = d.len();
-    let count_below = |x: f64| {
-        // number of eigenvalues < x
-        let mut c = 0;
-        let mut q = d[0] - x;
-        if q < 0.0 {
-            c += 1;
-        }
-        for i in 1..n {
-            let qq = if q == 0.0 { 1e-300 } else { q };
-            q = d[i] - x - e[i - 1] * e[i - 1] / qq;
-            if q < 0.0 {
-                c += 1;
-            }
-        }
-        c
-    };
-    let bound = d.iter().zip(0..).map(|(di, i)| {
-        let left = if i > 0 { e[i - 1].abs() } else { 0.0 };
-        let right = if i < n - 1 { e[i].abs() } else { 0.0 };
-        (di - left - right, di + left + right)
-    });
-    let (lo, hi) = bound.fold((f64::MAX, f64::MIN), |(l, h), (a, b)| (l.min(a), h.max(b)));
-    (0..n)
-        .map(|k| {
-            let (mut a, mut b) = (lo - 1.0, hi + 1.0);
-            for _ in 0..200 {
-                let m = 0.5 * (a + b);
-                if count_below(m) > k {
-                    b = m;
-                } else {
-                    a = m;
+/// The four classes of periodic solutions (A&S 20.2.5-20.2.11), by their parity at t = 0 and
+/// t = π/2: `a_{2r}` (ce, period π): even, y'(π/2) = 0; `a_{2r+1}` (ce, period 2π): even,
+/// y(π/2) = 0; `b_{2r+1}` (se, period 2π): odd, y'(π/2) = 0; `b_{2r+2}` (se, period π): odd,
+/// y(π/2) = 0. The k-th root in a (ascending) of each condition is the k-th value of its class
+/// (Sturm-Liouville on [0, π/2]).
+#[derive(Clone, Copy, Debug)]
+struct Class {
+    /// odd solution (y(0) = 0, y'(0) = 1) rather than even (y(0) = 1, y'(0) = 0)
+    odd: bool,
+    /// the condition at π/2 is y = 0 (else y' = 0)
+    zero_value: bool,
+    /// index of the value within its class
+    index: usize,
+    /// the Floquet multipliers over one period π: +1 (period π) or -1 (period 2π)
+    sign: f64,
+}
+
+/// The class of `a_r` / `b_r` from its name in the table (`a0`, `b1`, ...).
+fn class_of(name: &str) -> Class {
+    let (kind, r) = name.split_at(1);
+    let r: usize = r.parse().expect("order");
+    match (kind, r % 2) {
+        ("a", 0) => Class {
+            odd: false,
+            zero_value: false,
+            index: r / 2,
+            sign: 1.0,
+        },
+        ("a", _) => Class {
+            odd: false,
+            zero_value: true,
+            index: r / 2,
+            sign: -1.0,
+        },
+        ("b", 1) => Class {
+            odd: true,
+            zero_value: false,
+            index: r / 2,
+            sign: -1.0,
+        },
+        ("b", _) if r >= 2 => Class {
+            odd: true,
+            zero_value: true,
+            index: r / 2 - 1,
+            sign: 1.0,
+        },
+        _ => panic!("no characteristic value `{name}`"),
+    }
+}
+
+/// The parity condition at t = π/2 of the solution of y'' + (a - 2q cos 2t) y = 0 started
+/// even or odd at t = 0 (DOP853, rtol 1e-13).
+fn half_period_condition(c: Class, q: f64, a: f64) -> f64 {
+    let x0 = if c.odd { [0.0, 1.0] } else { [1.0, 0.0] };
+    let sol = Dop853::new(OdeOptions::with_tolerances(1e-13, 1e-15))
+        .solve(
+            &Mathieu,
+            &[a, q, 0.0],
+            (0.0, PI / 2.0),
+            &x0,
+            Output::Final,
+            &[],
+        )
+        .unwrap();
+    if c.zero_value {
+        sol.x_final[0]
+    } else {
+        sol.x_final[1]
+    }
+}
+
+/// The characteristic value of class `c` at `q`: scan a upwards from below every
+/// characteristic value (a_0(q) > -2|q|) in steps of 0.05 for the index-th sign change of the
+/// condition, then bisect to 1e-13.
+fn characteristic_by_shooting(c: Class, q: f64) -> f64 {
+    let step = 0.05;
+    let mut lo = -2.0 * q.abs() - 1.0;
+    let mut g_lo = half_period_condition(c, q, lo);
+    let mut found = 0;
+    loop {
+        let hi = lo + step;
+        let g_hi = half_period_condition(c, q, hi);
+        if g_lo.signum() != g_hi.signum() {
+            if found == c.index {
+                let (mut a, mut b, mut ga) = (lo, hi, g_lo);
+                while b - a > 1e-13 * (1.0 + a.abs()) {
+                    let m = 0.5 * (a + b);
+                    let gm = half_period_condition(c, q, m);
+                    if gm.signum() == ga.signum() {
+                        a = m;
+                        ga = gm;
+                    } else {
+                        b = m;
+                    }
                 }
+                return 0.5 * (a + b);
             }
-            0.5 * (a + b)
+            found += 1;
+        }
+        assert!(hi < 1e3, "no root found for {c:?} at q = {q}");
+        lo = hi;
+        g_lo = g_hi;
+    }
+}
+
+/// (name, q, tabulated value, class) of A&S Table 20.1 and the table's tolerance.
+fn table_20_1() -> (Vec<(String, f64, f64, Class)>, f64) {
+    let t = tables::mathieu_characteristic_values().unwrap();
+    let rows = t
+        .rows
+        .into_iter()
+        .map(|r| {
+            let c = class_of(&r.name);
+            (r.name, r.q, r.value, c)
         })
-        .collect()
+        .collect();
+    let tol = t.tolerance;
+    (rows, tol)
 }
-
-/// Characteristic values of y'' + (a - 2q cos 2t) y = 0 from the recurrences of the Fourier
-/// coefficients (A&S 20.2.5-20.2.20), truncated at 40 terms.
-/// kind: 0 = a_{2r} (cos 2kt), 1 = a_{2r+1} (cos (2k+1)t), 2 = b_{2r+1} (sin (2k+1)t),
-/// 3 = b_{2r+2} (sin 2kt).
-fn characteristic(kind: u8, q: f64, index: usize) -> f64 {
-    let m = 40;
-    let (d, e): (Vec<f64>, Vec<f64>) = match kind {
-        0 => {
-            let d = (0..m).map(|k| (2 * k * 2 * k) as f64).collect();
-            let e = (0..m - 1)
-                .map(|k| if k == 0 { 2f64.sqrt() * q } else { q })
-                .collect();
-            (d, e)
-        }
-        1 | 2 => {
-            let s = if kind == 1 { 1.0 } else { -1.0 };
-            let d = (0..m)
-                .map(|k| ((2 * k + 1) * (2 * k + 1)) as f64 + if k == 0 { s * q } else { 0.0 })
-                .collect();
-            (d, vec![q; m - 1])
-        }
-        _ => (
-            (1..=m).map(|k| (2 * k * 2 * k) as f64).collect(),
-            vec![q; m - 1],
-        ),
-    };
-    tridiagonal_eigenvalues(&d, &e)[index]
-}
-
-/// (name, q, tabulated value, kind, index, multiplier sign) from A&S Table 20.1, 9 decimals.
-///
-/// Note on provenance: the values handed to us with the task (A&S Table 20.1 as transcribed)
-/// were b1(1) = -0.110248816, b2(1) = 3.917024772, a2(1) = 4.371300982, a0(5) = -5.800046020
-/// (these four agree with the independent recurrence to 1e-9 but look truncated rather than
-/// rounded), and b1(5) = -5.790080720, a1(5) = 1.858191487, which disagree with both
-/// independent computations here (the recurrence eigenvalues and the Floquet trace) by 1.2e-7
-/// and 3.9e-6: transcription errors. The table below holds the correctly rounded values; the
-/// test `transcribed_values_that_are_wrong` shows the Floquet trace rejects the two bad ones.
-const TABLE_20_1: &[(&str, f64, f64, u8, usize, f64)] = &[
-    ("a0", 1.0, -0.455138604, 0, 0, 1.0),
-    ("b1", 1.0, -0.110248817, 2, 0, -1.0),
-    ("a1", 1.0, 1.859108073, 1, 0, -1.0),
-    ("b2", 1.0, 3.917024773, 3, 0, 1.0),
-    ("a2", 1.0, 4.371300983, 0, 1, 1.0),
-    ("a0", 5.0, -5.800046021, 0, 0, 1.0),
-    ("b1", 5.0, -5.790080599, 2, 0, -1.0),
-    ("a1", 5.0, 1.858187542, 1, 0, -1.0),
-    ("b2", 5.0, 2.099460445, 3, 0, 1.0),
-    ("a2", 5.0, 7.449109740, 0, 1, 1.0),
-];
 
 #[test]
 fn transcribed_values_that_are_wrong() {
-    // At b1(5) = -5.790080720 and a1(5) = 1.858191487 (as transcribed) the trace is far from
-    // -2 (beyond what 9-decimal rounding allows), while at the recurrence values it is -2.
+    // At b1(5) = -5.790080720 and a1(5) = 1.858191487 (as transcribed, see the provenance note
+    // of the table file) the trace is far from -2 (beyond what 9-decimal rounding allows),
+    // while at the values found by shooting it is -2.
     let opts = tight();
-    for &(a_bad, q, kind) in &[(-5.790080720, 5.0, 2u8), (1.858191487, 5.0, 1u8)] {
-        let a_good = characteristic(kind, q, 0);
+    for &(a_bad, q, name) in &[(-5.790080720, 5.0, "b1"), (1.858191487, 5.0, "a1")] {
+        let a_good = characteristic_by_shooting(class_of(name), q);
         let tr = |a: f64| {
             let r = floquet_with_jacobian(&Mathieu, &[1.0, 0.0], &[a, q, 0.0], &opts).unwrap();
             r.monodromy[0] + r.monodromy[3]
         };
         let (bad, good) = (tr(a_bad), tr(a_good));
-        println!("q = {q}: trace at transcribed {a_bad} = {bad:.12}, at recurrence {a_good:.12} = {good:.12}");
+        println!("{name}({q}): trace at transcribed {a_bad} = {bad:.12}, at shooting {a_good:.12} = {good:.12}");
         assert!((good + 2.0).abs() < 1e-9);
         assert!((bad + 2.0).abs() > 1e-6);
     }
 }
 
 #[test]
-fn table_20_1_agrees_with_the_recurrence_eigenvalues() {
+fn table_20_1_agrees_with_shooting() {
+    let (table, tol) = table_20_1();
+    assert_eq!(table.len(), 10);
     let mut bad = Vec::new();
-    for &(name, q, a_table, kind, index, _) in TABLE_20_1 {
-        let a = characteristic(kind, q, index);
-        println!("{name}({q}): recurrence {a:.13}, table {a_table:.9}");
-        if (a - a_table).abs() >= 6e-10 {
-            bad.push(format!("{name}({q}): recurrence {a:.12}, table {a_table}"));
+    for (name, q, a_table, class) in &table {
+        let a = characteristic_by_shooting(*class, *q);
+        println!("{name}({q}): shooting {a:.13}, table {a_table:.9}");
+        if (a - a_table).abs() >= tol || !a.is_finite() {
+            bad.push(format!("{name}({q}): shooting {a:.12}, table {a_table}"));
         }
     }
-    assert!(bad.is_empty(), "{bad:?}");
-    for &(name, q, a_table, kind, index, _) in TABLE_20_1 {
-        let a = characteristic(kind, q, index);
-        // The table is rounded to 9 decimals.
-        assert!(
-            (a - a_table).abs() < 6e-10,
-            "{name}({q}): recurrence {a:.12}, table {a_table}"
-        );
+    assert!(bad.is_empty(), "tolerance {tol}: {bad:?}");
+}
+
+/// The reference routine `hamel_num::mathieu` (Fourier recurrences, Sturm bisection) against
+/// shooting, beyond the table: orders 0-4 at q = 0.5, 2, 10, 25, to 1e-9 (1 + |a|).
+#[test]
+fn reference_routine_agrees_with_shooting_beyond_the_table() {
+    use hamel_num::mathieu::{characteristic_value, Characteristic};
+    for q in [0.5, 2.0, 10.0, 25.0] {
+        for r in 0..5 {
+            let mut which = vec![(format!("a{r}"), Characteristic::A(r))];
+            if r >= 1 {
+                which.push((format!("b{r}"), Characteristic::B(r)));
+            }
+            for (name, c) in which {
+                let routine = characteristic_value(c, q).unwrap();
+                let shot = characteristic_by_shooting(class_of(&name), q);
+                assert!(
+                    (routine - shot).abs() < 1e-9 * (1.0 + shot.abs()),
+                    "{name}({q}): routine {routine:.12}, shooting {shot:.12}"
+                );
+            }
+        }
     }
 }
 
 #[test]
 fn mathieu_multiplier_is_plus_or_minus_one_at_characteristic_values() {
     let opts = tight();
-    for &(name, q, a_table, kind, index, sign) in TABLE_20_1 {
-        let a = characteristic(kind, q, index);
+    let (table, tol) = table_20_1();
+    for (name, q, a_table, class) in table {
+        let sign = class.sign;
+        let a = characteristic_by_shooting(class, q);
         let r = floquet_with_jacobian(&Mathieu, &[1.0, 0.0], &[a, q, 0.0], &opts).unwrap();
         let trace = r.monodromy[0] + r.monodromy[3];
         println!(
@@ -178,7 +231,7 @@ fn mathieu_multiplier_is_plus_or_minus_one_at_characteristic_values() {
         // A double multiplier ±1 (det = 1, Jordan block): its computed modulus is 1 only to
         // about sqrt(trace error) ~ 1e-5, so no Marginal/Unstable verdict is asserted here.
         assert!((r.max_abs_multiplier - 1.0).abs() < 1e-4);
-        // At the tabulated (rounded) value the trace moves by |d tr/da| * 5e-10 at most.
+        // At the tabulated (rounded) value the trace moves by |d tr/da| * tol at most.
         let r2 = floquet_with_jacobian(&Mathieu, &[1.0, 0.0], &[a_table, q, 0.0], &opts).unwrap();
         let da = 1e-6;
         let r3 =
@@ -187,7 +240,7 @@ fn mathieu_multiplier_is_plus_or_minus_one_at_characteristic_values() {
             ((r3.monodromy[0] + r3.monodromy[3]) - (r2.monodromy[0] + r2.monodromy[3])) / da;
         let trace2 = r2.monodromy[0] + r2.monodromy[3];
         assert!(
-            (trace2 - 2.0 * sign).abs() < 1e-9 + slope.abs() * 5e-10,
+            (trace2 - 2.0 * sign).abs() < 1e-9 + slope.abs() * tol,
             "{name}({q}) at table value: trace {trace2}, slope {slope}"
         );
     }
