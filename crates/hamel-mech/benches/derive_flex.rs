@@ -1,7 +1,7 @@
 //! Derive the free-flying flexible body (benches/data/flex-N.toml, 6 + N DOF, 8 lumped
 //! masses) by Lagrange's equations and compile `M` and `f` to a tape; time each stage and
-//! print beside SymPy's `LagrangesMethod` figures on this machine kind
-//! (/work/shared/peer-bench/BASELINE.md §1, median wall time and ops after `sympy.cse`).
+//! print beside SymPy's `LagrangesMethod` figures on this machine kind (docs/benchmarks.md,
+//! from ../shared/peer-bench/BASELINE.md §1, median wall time and ops after `sympy.cse`).
 //!
 //! `cargo bench -p hamel-mech --bench derive_flex` (release build). Each N is run `RUNS` times
 //! in one process (fresh `Context` each run; the median is reported).

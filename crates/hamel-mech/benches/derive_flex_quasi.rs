@@ -1,8 +1,9 @@
 //! Derive the free-flying flexible body (benches/data/flex-N.toml, 6 + N DOF, 8 lumped
 //! masses) by Boltzmann–Hamel in body-axis quasi-velocities (`u v w p q r` and the modal
 //! rates, Olsen 1999 §5.3), and print the times beside SymPy's `LagrangesMethod` derivation
-//! of the same model in inertial coordinates (/work/shared/peer-bench/BASELINE.md §1, median
-//! wall time: 47.7 s, 61.1 s, 115 s, 269 s for N = 1, 2, 4, 8).
+//! of the same model in inertial coordinates (docs/benchmarks.md, from
+//! ../shared/peer-bench/BASELINE.md §1, median wall time: 47.7 s, 61.1 s, 115 s, 269 s for
+//! N = 1, 2, 4, 8).
 //!
 //! `cargo bench -p hamel-mech --bench derive_flex_quasi` (release build). Each N is run
 //! `RUNS` times in one process (fresh `Context` each run); the median is reported.

@@ -1,8 +1,8 @@
 //! Floquet stability chart of the damped Mathieu equation
 //! y'' + 2 mu y' + (a - 2 q cos 2t) y = 0, mu = 0.02, on a 200 x 200 grid
 //! (a in [-1, 10], q in [0, 5], linspace), the peer benchmark 3 of
-//! /work/shared/peer-bench/BASELINE.md. Plain `main` printing a table:
-//! `cargo bench -p hamel-num --bench floquet_chart`.
+//! docs/benchmarks.md (from ../shared/peer-bench/BASELINE.md). Plain `main` printing a
+//! table: `cargo bench -p hamel-num --bench floquet_chart`.
 //!
 //! hamel: `floquet_with_jacobian` per cell, DOP853 with a fixed step count (verified against a
 //! tight adaptive run on a subset of cells), `linear_in_states`, parallel over cells with rayon.
@@ -202,7 +202,7 @@ fn main() {
         flips(&base)
     );
     println!("load average after: {}", load_average());
-    println!("\nPeer figures (/work/shared/peer-bench/BASELINE.md, same machine kind, Python):");
+    println!("\nPeer figures (docs/benchmarks.md, from ../shared/peer-bench/BASELINE.md, same machine kind, Python):");
     println!("| peer variant | wall s | max rel err |");
     println!("|---|---|---|");
     println!("| SciPy solve_ivp RK45 per cell, rtol 1e-9 (full run) | 275 | reference |");

@@ -1,7 +1,7 @@
 //! Time integration cost per method on a 20-state system (a chain of 10 masses and springs
 //! with light damping, 10 s, rtol 1e-8, atol 1e-10: the size and settings of peer benchmark
-//! 2ii in /work/shared/peer-bench/BASELINE.md). Plain `main` printing a table:
-//! `cargo bench -p hamel-num --bench simulate`.
+//! 2ii in docs/benchmarks.md, from ../shared/peer-bench/BASELINE.md). Plain `main` printing a
+//! table: `cargo bench -p hamel-num --bench simulate`.
 //!
 //! The right-hand side is cheap here (~40 flops), so the figures measure the integrators' own
 //! overhead per step and per RHS call; the peer figure for comparison is solve_ivp's overhead

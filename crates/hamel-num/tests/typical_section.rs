@@ -1,5 +1,5 @@
 //! Flutter and divergence of the 2-DOF quasi-steady typical section of the peer benchmark
-//! (/work/shared/peer-bench/flutter.py; figures from BASELINE.md §4: numpy sweep of
+//! (../shared/peer-bench/flutter.py; figures from BASELINE.md §4: numpy sweep of
 //! 10 000 airspeeds U = i·4/10000, "first unstable 0.9380, interpolated 0.9376, ω = 0.9411";
 //! steady aerodynamics "1.8428 (interp. 1.8424), ω = 0.5567"; quasi-steady without apparent
 //! mass "1.7096 (interp. 1.7093), ω = 0.7645"; divergence "2.8284").

@@ -1,5 +1,5 @@
 //! Kinetic-energy benchmark: the free-flying flexible body of the peer benchmark
-//! (/work/shared/peer-bench, `models.flex(N)`) with N = 1, 2, 4, 8 mode shapes.
+//! (../shared/peer-bench, `models.flex(N)`) with N = 1, 2, 4, 8 mode shapes.
 //!
 //! Stages (each timed on a fresh context, median of several runs): build T (kinematics and
 //! `dt`), simplify T, differentiate (the momenta dT/dq', one output per speed), compile tapes

@@ -1,6 +1,6 @@
 //! End-to-end simulation benchmark: the free-flying flexible body with 8 lumped masses and
 //! N = 4 modes (6 + 4 DOF, 20 states), derived by Lagrange from the peer benchmark's own model
-//! file (crates/hamel-mech/benches/data/flex-4.toml, made by /work/shared/peer-bench), compiled
+//! file (crates/hamel-mech/benches/data/flex-4.toml, made by ../shared/peer-bench), compiled
 //! to a tape, and integrated for 10 s with DOP853 at rtol 1e-8, atol 1e-10 — the settings of
 //! peer benchmark 2ii (BASELINE.md: solve_ivp RK45 with PyDy's Cython backend 0.50 s,
 //! lambdify(cse) 18.0 s; 21 476 RHS calls).

@@ -1,4 +1,4 @@
-//! The free-flying flexible body of the peer benchmark (/work/shared/peer-bench/models.py,
+//! The free-flying flexible body of the peer benchmark (../shared/peer-bench/models.py,
 //! `flex(N)`): kinetic energy built symbolically, and the same quantities written by hand.
 //!
 //! Body: inertial position (x, y, z), 3-2-1 Euler angles (psi, theta, phi: yaw z, pitch y,
@@ -412,7 +412,7 @@ pub fn sample_inputs(n: usize, seed: u64) -> Vec<f64> {
 
 // Lumped-mass positions and mode shapes of the free-flying flexible body benchmark.
 //
-// Origin: /work/shared/peer-bench/flex_data.json (peer benchmark `models.py`, numpy seed
+// Origin: ../shared/peer-bench/flex_data.json (peer benchmark `models.py`, numpy seed
 // 20240601, rounded to two decimals); copied verbatim here as integers in hundredths, so the
 // values are the exact rationals n/100 the SymPy baseline uses.
 
