@@ -15,13 +15,15 @@ pub struct ModelArgs {
     /// Derivation method: lagrange, whittaker, olsen or quasi.
     #[arg(long, default_value = "lagrange")]
     pub method: String,
-    /// Set a parameter: `--set name=value` (SI units; the value may be an expression of numbers, e.g. `2*pi`).
+    /// Set a parameter or input: `--set name=value` (SI units; the value may be an expression of
+    /// numbers, e.g. `2*pi`), or `--set 'U=50 km/h'` with a unit, converted to SI.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
     /// Prescribe a coordinate's motion: `--prescribe 'theta=Omega*t'`; new symbols become parameters.
     #[arg(long = "prescribe", value_name = "COORD=EXPR")]
     pub prescribe: Vec<String>,
-    /// Initial condition: `--initial r=1.1`, `--initial r'=0` (unnamed states start at 0).
+    /// Initial condition: `--initial r=1.1`, `--initial r'=0` (SI; unnamed states start at 0), or
+    /// with a unit: `--initial 'theta=5 deg'`, converted to SI.
     #[arg(long = "initial", value_name = "STATE=VALUE")]
     pub initial: Vec<String>,
 }
@@ -61,10 +63,41 @@ impl ModelArgs {
         Ok(ModelSpec {
             model: self.model.clone(),
             method,
-            set: parse_assignments("--set", &self.set)?,
+            set: self.quantities("--set", &self.set)?,
             prescribe,
             jacobian: true,
         })
+    }
+
+    /// `name=value [unit]` items in SI: a bare value is SI, a value with a unit is converted
+    /// after checking the unit against the one the model declares for that name.
+    fn quantities(
+        &self,
+        flag: &str,
+        items: &[String],
+    ) -> Result<Vec<(String, f64)>, Box<dyn Error>> {
+        let parsed = hamel::spec::parse_quantity_assignments(flag, items)?;
+        let mut model = None;
+        let mut out = Vec::with_capacity(parsed.len());
+        for (name, value, unit) in parsed {
+            let Some(unit) = unit else {
+                out.push((name, value));
+                continue;
+            };
+            if model.is_none() {
+                model = Some(hamel_mech::builtin::load(&self.model)?);
+            }
+            let m = model.as_ref().expect("loaded");
+            let declared = declared_unit(m, &name);
+            let v = hamel_mech::units::value_to_si(
+                value,
+                Some(&unit),
+                declared.as_deref(),
+                &format!("{flag} {name}"),
+            )?;
+            out.push((name, v));
+        }
+        Ok(out)
     }
 
     /// Load the session and its initial state.
@@ -86,10 +119,34 @@ impl ModelArgs {
             }
         }
         let session = Session::load(&spec)?;
-        let initial = parse_assignments("--initial", &self.initial)?;
+        let initial = self.quantities("--initial", &self.initial)?;
         let x0 = session.initial_state(&initial)?;
         Ok((session, x0))
     }
+}
+
+/// The unit a model declares for a parameter, input, coordinate (`x`) or rate (`x'`, per
+/// second), if any.
+fn declared_unit(m: &hamel_mech::Model, name: &str) -> Option<String> {
+    if let Some(p) = m.parameters.iter().find(|p| p.name == name) {
+        return p.unit.clone();
+    }
+    if let Some(i) = m.inputs.iter().find(|i| i.name == name) {
+        return i.unit.clone();
+    }
+    let (base, primes) = match name.strip_suffix('\'') {
+        Some(b) => (b, 1),
+        None => (name, 0),
+    };
+    let c = m.coordinates.iter().find(|c| c.name == base)?;
+    let u = c.unit.clone()?;
+    Some(match (primes, u.split_once('/')) {
+        (0, _) => u,
+        (_, Some((num, den))) => {
+            format!("{num}/({}*s)", den.trim_matches(|c| c == '(' || c == ')'))
+        }
+        (_, None) => format!("{u}/s"),
+    })
 }
 
 /// The output folder: the one given, or `hamel-out/<model>-<analysis>`.

@@ -198,3 +198,36 @@ fn simulate_json_offers_the_history() {
     assert_eq!(v["units"]["r"], "m");
     assert_eq!(v["history"]["r"][0], 1.1);
 }
+
+/// Units typed on the command line convert to SI: `U=144 km/h` is 40 m/s, `alpha=1 deg` is
+/// π/180 rad; a unit of the wrong kind is refused.
+#[test]
+fn units_on_the_command_line_convert() {
+    let model = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/pitch-plunge.toml"
+    );
+    let run = |set: &str, init: &str| {
+        hamel(&[
+            "simulate",
+            model,
+            "--t-end",
+            "0.001",
+            "--samples",
+            "2",
+            "--set",
+            set,
+            "--initial",
+            init,
+            "--json",
+        ])
+    };
+    let (ok, a, err) = run("U=144 km/h", "alpha=1 deg");
+    assert!(ok, "{err}");
+    let (ok, b, err) = run("U=40", &format!("alpha={}", std::f64::consts::PI / 180.0));
+    assert!(ok, "{err}");
+    assert_eq!(a, b, "144 km/h = 40 m/s and 1 deg = pi/180 rad");
+    let (ok, _, err) = run("U=40 kg", "alpha=0");
+    assert!(!ok);
+    assert!(err.contains("--set U"), "{err}");
+}
