@@ -17,6 +17,16 @@
 //! - domain: `ln` of a negative number and `asin`/`acos` outside `[-1, 1]` stay unevaluated
 //!   and evaluate to `NaN` in `f64` (see [`Func`]).
 //!
+//! ## Powers of negative numbers
+//!
+//! One convention holds in the constructors and in every numeric path (`Context::eval`, the
+//! tape, generated Rust, `f64` evaluation elsewhere): a negative base with a non-integer
+//! exponent has no real value, as for `f64::powf`. So `(-8)^(1/3)` and `(-8)^(2/3)` are
+//! *not* folded to the real root (`-2`, `4`); they stay unevaluated and evaluate to `NaN`,
+//! like `x^(1/3)` at `x = -8` and `sqrt(-1)`. Integer powers of negative numbers fold
+//! (`(-2)^3 = -8`), roots of non-negative ones fold when exact (`(27/8)^(2/3) = 9/4`), and
+//! the real cube root of a negative number is written `-(8^(1/3))` (`-8^(1/3)` parses so).
+//!
 //! Expansion, trigonometric identities and collection are separate passes (`simplify`).
 //!
 //! Symbols know their time derivatives: a *coordinate* `x` (a function of time) has derivative
@@ -898,9 +908,11 @@ impl Context {
                     }
                     return self.float(v);
                 }
-                // exact rational power p/q of a rational: exact root when it exists
+                // exact rational power p/q of a non-negative rational: exact root when it
+                // exists. A negative base stays unevaluated: its real odd root is not the value
+                // `f64::powf` (and so every numeric path) gives, NaN (see the module docs).
                 if let Number::Rational(p, q) = e {
-                    if q > 1 && q <= 64 && p.abs() <= 512 {
+                    if q > 1 && q <= 64 && p.abs() <= 512 && !b.is_negative() {
                         if let Some(root) = b.exact_root(q as u32) {
                             if let Some(r) = root.powi(p) {
                                 return self.number(r);

@@ -3,7 +3,7 @@
 
 use hamel_sym::codegen::rust_source;
 use hamel_sym::compile::{CompileError, Tape};
-use hamel_sym::{Context, ExprId, Func};
+use hamel_sym::{to_text, Context, ExprId, Func};
 
 fn xyz(c: &mut Context) -> (ExprId, ExprId, ExprId) {
     (c.symbol("x"), c.symbol("y"), c.symbol("z"))
@@ -581,4 +581,75 @@ fn deep_expressions_compile() {
     assert!((got - want).abs() < 1e-12, "{got} vs {want}");
     let src = rust_source(&c, "deep", &[x], &[e]).unwrap();
     assert_eq!(src.matches("let v").count(), 20_001);
+}
+
+/// One convention for powers of negative numbers (see the `expr` module docs): a negative
+/// base with a non-integer exponent is NaN in every numeric path, and the constructors do not
+/// fold it to a real root, so simplification and evaluation agree.
+#[test]
+fn negative_bases_with_fractional_exponents_are_nan_everywhere() {
+    let mut c = Context::new();
+    let (x, y, z) = xyz(&mut c);
+    let third = c.rational(1, 3);
+    let two_thirds = c.rational(2, 3);
+    let m8 = c.int(-8);
+    // constructors: not folded to -2 or 4
+    let folded = [c.pow(m8, third), c.pow(m8, two_thirds)];
+    for &e in &folded {
+        assert!(c.as_number(e).is_none(), "{} was folded", to_text(&c, e));
+        assert!(c.eval(e, &|_| None).unwrap().is_nan());
+    }
+    assert_eq!(hamel_sym::parse(&mut c, "(-8)^(1/3)").unwrap(), folded[0]);
+    // the real cube root is written as minus the root of the magnitude
+    assert_eq!(hamel_sym::parse(&mut c, "-8^(1/3)").unwrap(), c.int(-2));
+    // integer powers and roots of non-negative numbers still fold
+    assert_eq!(hamel_sym::parse(&mut c, "(-2)^3").unwrap(), m8);
+    let nine_quarters = c.rational(9, 4);
+    assert_eq!(
+        hamel_sym::parse(&mut c, "(27/8)^(2/3)").unwrap(),
+        nine_quarters
+    );
+    // the same expressions with the base a symbol: tree evaluation and the tape at x = -8
+    let three_halves = c.rational(3, 2);
+    let roots = [
+        c.pow(x, third),
+        c.pow(x, two_thirds),
+        c.sqrt(x),
+        c.pow(x, three_halves),
+    ];
+    let at = |s| (s == c.symbol_id(x).unwrap()).then_some(-8.0);
+    let inputs = [x, y, z];
+    let tape = Tape::compile(&c, &inputs, &roots).unwrap();
+    let t = tape.eval_to_vec(&[-8.0, 0.0, 0.0]);
+    for (k, &e) in roots.iter().enumerate() {
+        assert!(
+            c.eval(e, &at).unwrap().is_nan(),
+            "eval of {}",
+            to_text(&c, e)
+        );
+        assert!(t[k].is_nan(), "tape of {}", to_text(&c, e));
+    }
+    // and at x = 8 the exact values 2, 4, 2 sqrt(2), 16 sqrt(2) (1e-15 relative)
+    let t = tape.eval_to_vec(&[8.0, 0.0, 0.0]);
+    let want = [2.0, 4.0, 8f64.sqrt(), 8f64.powf(1.5)];
+    for k in 0..4 {
+        assert!(
+            (t[k] - want[k]).abs() <= 1e-15 * want[k],
+            "{k}: {} vs {}",
+            t[k],
+            want[k]
+        );
+    }
+    // the generated Rust computes the same operations (powf and sqrt of the base)
+    let src = rust_source(&c, "roots", &inputs, &roots).unwrap();
+    assert!(src.contains(".powf(") && src.contains(".sqrt()"), "{src}");
+    let points = [[-8.0, 0.0, 0.0], [8.0, 0.0, 0.0]];
+    let got = run_generated(&src, "roots", &points, roots.len());
+    assert!(got[..4].iter().all(|v| v.is_nan()), "{got:?}");
+    for k in 0..4 {
+        assert!(
+            (got[4 + k] - want[k]).abs() <= 1e-15 * want[k],
+            "{k}: {got:?}"
+        );
+    }
 }

@@ -550,3 +550,15 @@ fn taylor_series_of_the_new_functions() {
     // about (x, y) = (1, 0): atan2(y, x) = y - (x - 1) y + ...
     sym!("expand(taylor(atan2(y, x), x = 1, y = 0, 2))" =>> "2*y - x*y");
 }
+
+#[test]
+fn powers_of_negative_numbers_follow_the_numeric_convention() {
+    // a negative base with a non-integer exponent is not folded (it is NaN numerically)
+    sym!("(-8)^(1/3)" =>> "(-8)^(1/3)");
+    sym!("subs(x^(1/3), x = -8)" =>> "(-8)^(1/3)");
+    sym!("-8^(1/3)" =>> "-2");
+    sym!("(-2)^3" =>> "-8");
+    sym!("(-1/8)^(-1)" =>> "-8");
+    sym!("(27/8)^(2/3)" =>> "9/4");
+    sym!("subs(x^(2/3), x = 27/8)" =>> "9/4");
+}
