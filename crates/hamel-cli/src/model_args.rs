@@ -42,7 +42,7 @@ pub struct OutArgs {
     pub quiet: bool,
 }
 
-pub use hamel::spec::{parse_assignments, split_assignment};
+pub use hamel::spec::split_assignment;
 
 impl ModelArgs {
     /// The model specification.

@@ -175,6 +175,44 @@ fn flap_trim_at_zero_pitch_matches_the_closed_form() {
     assert!(e.contains("alpha'"), "{e}");
 }
 
+/// Every boundary in U, each root tracked by its own order statistic: the flutter does not hide
+/// the divergence behind it, which is at the closed form U_D = sqrt(2 K_a / (rho S CL_a e))
+/// (static: the lag does not enter) to 1e-8.
+#[test]
+fn flutter_does_not_hide_the_divergence() {
+    use hamel::analysis::boundary::{boundaries, CrossingKind};
+    use hamel::analysis::modes::ModesSettings;
+    let s = session(&[("g", 0.0)]);
+    let p = values(&s);
+    let x0 = s.initial_state(&[]).unwrap();
+    let rep = boundaries(
+        &ModesSettings::default(),
+        &s,
+        &x0,
+        &s.params,
+        "U",
+        5.0,
+        120.0,
+        &hamel_num::boundary::BoundaryOptions::default(),
+    )
+    .unwrap();
+    let kinds: Vec<CrossingKind> = rep.crossings.iter().map(|c| c.kind).collect();
+    assert_eq!(
+        kinds,
+        [CrossingKind::Flutter, CrossingKind::Divergence],
+        "{:?}",
+        rep.crossings
+    );
+    let ud = (2.0 * p.ka / (p.rho * p.s * p.cla * p.e)).sqrt();
+    assert!(
+        (rep.crossings[1].value - ud).abs() < 1e-8 * ud,
+        "{} vs {ud}",
+        rep.crossings[1].value
+    );
+    assert!(rep.crossings[0].value < ud);
+    assert!(rep.json()["resolution"].as_f64().unwrap() > 0.0);
+}
+
 /// The case file runs every analysis (modes, sweep, boundary, simulation, trim with A and B).
 #[test]
 fn the_case_file_runs() {

@@ -147,6 +147,8 @@ pub struct BoundaryReport {
 }
 
 struct Indicator<'a, A: PointAnalysis> {
+    /// One channel per root (see [`StabilityPoint::root_metrics`]).
+    channels: usize,
     analysis: &'a A,
     session: &'a Session,
     x0: &'a [f64],
@@ -173,17 +175,26 @@ pub struct PointFailure(String);
 impl<A: PointAnalysis> StabilityIndicator for Indicator<'_, A> {
     type Error = PointFailure;
     fn channels(&self) -> usize {
-        1
+        self.channels
     }
     fn parameter_name(&self) -> String {
         self.name.clone()
     }
     fn evaluate(&self, value: f64, out: &mut [f64]) -> Result<(), PointFailure> {
-        out[0] = self.point(value)?.metric();
+        let m = self.point(value)?.root_metrics();
+        if m.len() != out.len() {
+            return Err(PointFailure(format!(
+                "at {} = {value}: {} roots where the base point has {}",
+                self.name,
+                m.len(),
+                out.len()
+            )));
+        }
+        out.copy_from_slice(&m);
         Ok(())
     }
-    fn classify(&self, _channel: usize, value: f64) -> Result<Crossing, PointFailure> {
-        Ok(self.point(value)?.classify())
+    fn classify(&self, channel: usize, value: f64) -> Result<Crossing, PointFailure> {
+        Ok(self.point(value)?.classify_root(channel))
     }
 }
 
@@ -201,7 +212,11 @@ pub fn boundaries<A: PointAnalysis>(
 ) -> Result<BoundaryReport, AnalysisError> {
     let k = session.param_index(param)?;
     analysis.check(session, x0, params)?;
+    let mut p_lo = params.to_vec();
+    p_lo[k] = lo;
+    let channels = analysis.evaluate(session, x0, &p_lo)?.root_metrics().len();
     let ind = Indicator {
+        channels,
         analysis,
         session,
         x0,
@@ -243,6 +258,12 @@ pub fn boundaries<A: PointAnalysis>(
 }
 
 impl BoundaryReport {
+    /// The sample spacing: intervals of stability or instability narrower than this may be
+    /// missed (parameter units).
+    pub fn resolution(&self) -> f64 {
+        (self.hi - self.lo) / (self.samples.max(2) - 1) as f64
+    }
+
     /// `{"crossings": [{"value": v, "kind": "flutter|divergence|parametric", "frequency": f}, ...], ...}`.
     pub fn json(&self) -> serde_json::Value {
         serde_json::json!({
@@ -250,6 +271,8 @@ impl BoundaryReport {
             "unit": self.unit,
             "range": [self.lo, self.hi],
             "samples": self.samples,
+            "resolution": self.resolution(),
+            "resolution_note": "every root's stability is sampled at this spacing in the parameter: a crossing pair (an unstable or stable interval) narrower than it may be missed; raise samples to resolve it",
             "crossings": self.crossings,
         })
     }

@@ -235,6 +235,32 @@ impl StabilityPoint for FloquetReport {
             frequency_rad_s: Some(w),
         }
     }
+    fn root_metrics(&self) -> Vec<f64> {
+        let margin = self.multiplier_tolerance.ln_1p();
+        let mut v: Vec<f64> = self
+            .result
+            .multipliers
+            .iter()
+            .map(|z| z.norm().ln() - margin)
+            .collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        v
+    }
+    fn classify_root(&self, k: usize) -> Crossing {
+        let mut mus: Vec<Complex> = self
+            .result
+            .multipliers
+            .iter()
+            .map(|&z| Complex::from(z))
+            .collect();
+        mus.sort_by(|a, b| b.abs().total_cmp(&a.abs()));
+        let crit = mus.get(k).copied().unwrap_or_default();
+        let kind = classify_multiplier(crit.re, crit.im, 1e-4 * crit.abs().max(1.0));
+        Crossing {
+            kind,
+            frequency_rad_s: Some(crit.im.atan2(crit.re).abs() / self.result.period),
+        }
+    }
     fn roots(&self) -> Vec<(Complex, Vec<Complex>)> {
         self.result
             .multipliers

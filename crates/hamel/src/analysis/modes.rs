@@ -236,6 +236,34 @@ impl StabilityPoint for ModesReport {
             },
         }
     }
+    fn root_metrics(&self) -> Vec<f64> {
+        let mut v: Vec<f64> = self
+            .result
+            .modes
+            .iter()
+            .map(|m| m.eigenvalue.re - self.result.tolerance)
+            .collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        v
+    }
+    fn classify_root(&self, k: usize) -> Crossing {
+        let mut modes: Vec<&hamel_num::modes::Mode> = self.result.modes.iter().collect();
+        modes.sort_by(|a, b| b.eigenvalue.re.total_cmp(&a.eigenvalue.re));
+        match modes.get(k) {
+            Some(c) if c.is_real => Crossing {
+                kind: BoundaryKind::Divergence,
+                frequency_rad_s: Some(0.0),
+            },
+            Some(c) => Crossing {
+                kind: BoundaryKind::Flutter,
+                frequency_rad_s: Some(c.eigenvalue.im.abs()),
+            },
+            None => Crossing {
+                kind: BoundaryKind::Unclassified,
+                frequency_rad_s: None,
+            },
+        }
+    }
     fn roots(&self) -> Vec<(Complex, Vec<Complex>)> {
         self.result
             .modes

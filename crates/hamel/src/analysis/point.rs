@@ -54,6 +54,15 @@ pub trait StabilityPoint: Clone + Send + Sync {
     /// Classification of the critical root (for a boundary at this point).
     fn classify(&self) -> Crossing;
 
+    /// The stability metric of every root, largest first (positive = unstable). Each is a
+    /// continuous function of the parameters (an order statistic of the roots), so a boundary
+    /// search finds every root's crossing — a divergence behind a flutter too — without
+    /// tracking; the first is [`StabilityPoint::metric`].
+    fn root_metrics(&self) -> Vec<f64>;
+
+    /// Classification of the root whose metric is `root_metrics()[k]`.
+    fn classify_root(&self, k: usize) -> Crossing;
+
     /// The roots (eigenvalues or multipliers) with their shapes, for tracking from point to
     /// point.
     fn roots(&self) -> Vec<(Complex, Vec<Complex>)>;
