@@ -7,7 +7,9 @@
 //! (a) the compiled right-hand side makes the tree-evaluated residual `M u' − f` vanish to
 //!     1e-10 relative to its terms, and its `q'` equals the tree-evaluated kinematics;
 //! (b) the exact Jacobian equals central finite differences to 1e-6 relative;
-//! (c) the compiled constraint forces of prescribed coordinates equal their tree evaluation.
+//! (c) the compiled constraint forces of prescribed coordinates equal their tree evaluation;
+//! (d) added first-order states have their tree-evaluated rates, and the exact input matrix
+//!     `B` equals central differences in the inputs (the example models, `examples/*.toml`).
 //!
 //! The flexible bodies go through the same checks in `flex_compile.rs`. That the checks can
 //! fail is itself tested: a derivative off by a relative 1e-7, or a Jacobian entry off by 1e-5
@@ -17,8 +19,8 @@
 mod common;
 
 use common::{
-    assert_none, constraint_mismatches, jacobian_mismatches, load, random_point, rhs_mismatches,
-    Point, SplitMix64,
+    assert_none, constraint_mismatches, input_matrix_mismatches, jacobian_mismatches, load,
+    random_point, rhs_mismatches, Point, SplitMix64,
 };
 use hamel::session::Session;
 use hamel_mech::Method;
@@ -76,6 +78,7 @@ fn check_model(
             assert_none(&label, &rhs_mismatches(&mut s, &compiled, &pt));
             assert_none(&label, &jacobian_mismatches(&label, &compiled, &pt));
             assert_none(&label, &constraint_mismatches(&mut s, &pt));
+            assert_none(&label, &input_matrix_mismatches(&label, &compiled, &pt));
         }
     }
     methods
@@ -100,6 +103,34 @@ fn every_builtin_model_with_every_method() {
         );
         assert!(methods.len() >= 3, "{name}: {methods:?}");
     }
+}
+
+/// The example models (`examples/*.toml`, found by listing the folder): added first-order
+/// states and named inputs, compiled together with the mechanical equations.
+#[test]
+fn example_models_with_added_states_and_inputs() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let mut models: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.extension().is_some_and(|e| e == "toml")
+                && !p.to_string_lossy().ends_with(".case.toml")
+        })
+        .collect();
+    models.sort();
+    assert!(!models.is_empty(), "no example models in {dir:?}");
+    let mut with_states = 0;
+    for (k, path) in models.iter().enumerate() {
+        let path = path.to_string_lossy().to_string();
+        let s = load(&path, Method::Lagrange, &[], &[]);
+        if !s.compiled.added_state_names().is_empty() && s.compiled.ninputs() > 0 {
+            with_states += 1;
+        }
+        let methods = check_model(&path, &[], &[], 0xe8a0_0000 + k as u64);
+        assert!(methods.len() >= 2, "{path}: {methods:?}");
+    }
+    assert!(with_states >= 1, "an example with added states and inputs");
 }
 
 #[test]
@@ -190,8 +221,16 @@ impl Jacobian for Wrong<'_> {
 
 #[test]
 fn a_wrong_right_hand_side_is_caught() {
-    for method in [Method::Lagrange, Method::Quasi] {
-        let mut s = load("rigid-aircraft", method, &[], &[]);
+    let pitch_plunge = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/pitch-plunge.toml"
+    );
+    for (model, method) in [
+        ("rigid-aircraft", Method::Lagrange),
+        ("rigid-aircraft", Method::Quasi),
+        (pitch_plunge, Method::Lagrange),
+    ] {
+        let mut s = load(model, method, &[], &[]);
         let pt = random_point(&s, &mut SplitMix64::new(7));
         let compiled = s.compiled.clone();
         assert!(rhs_mismatches(&mut s, &compiled, &pt).is_empty());

@@ -9,6 +9,9 @@
 //!   register reuse, LU solve) is thereby checked against the plain expressions it came from.
 //! * [`constraint_mismatches`]: the compiled constraint forces of prescribed coordinates against
 //!   the tree evaluation of their expressions.
+//!   Added first-order states `z` must have the tree-evaluated rates `z'`.
+//! * [`input_matrix_mismatches`]: the exact input matrix `B` against central differences in
+//!   the inputs.
 //! * [`jacobian_mismatches`]: the exact Jacobian (`jacobian_into`) against central finite
 //!   differences of the right-hand side with steps `FD_STEP · max(1, |x_k|)`, to `JAC_TOL`
 //!   relative to the largest entry of the row.
@@ -18,6 +21,7 @@
 #![allow(dead_code)]
 
 use hamel::session::{ModelSpec, Session};
+use hamel::system::CompiledSystem;
 use hamel_mech::Method;
 pub use hamel_num::random::SplitMix64;
 use hamel_num::{Dynamics, Jacobian};
@@ -39,8 +43,8 @@ fn within(error: f64, tolerance: f64) -> bool {
     error <= tolerance
 }
 
-/// A point to check at: time (s), state `[q, u]` and parameters in the order of
-/// `compiled.param_names()`.
+/// A point to check at: time (s), state `[q, u, z]` (z: added first-order states) and
+/// parameters then inputs in the order of `compiled.param_names()`.
 #[derive(Clone, Debug)]
 pub struct Point {
     pub t: f64,
@@ -50,7 +54,7 @@ pub struct Point {
 
 /// A random point: coordinates of magnitude 0.2–1.2 with random sign (away from the singular
 /// `r = 0` of polar coordinates and from `theta = ±π/2` of Euler angles), speeds in [−2, 2],
-/// `t` in [0, 10] s, and every parameter scaled by a random factor in [0.5, 1.5] (parameters
+/// added states in [−1, 1], `t` in [0, 10] s, and every parameter and input scaled by a random factor in [0.5, 1.5] (parameters
 /// whose value is 0 get a value in [0.1, 1], so that every term of the equations counts).
 pub fn random_point(s: &Session, rng: &mut SplitMix64) -> Point {
     let n = s.compiled.ndof();
@@ -61,6 +65,10 @@ pub fn random_point(s: &Session, rng: &mut SplitMix64) -> Point {
     }
     for _ in 0..n {
         x.push(rng.uniform(-2.0, 2.0));
+    }
+    // added first-order states (lags, actuators) after the speeds
+    for _ in 0..s.compiled.added_state_names().len() {
+        x.push(rng.uniform(-1.0, 1.0));
     }
     let p = s
         .params
@@ -108,11 +116,15 @@ fn values(s: &mut Session, pt: &Point, ud: Option<&[f64]>) -> HashMap<SymbolId, 
         m.insert(sid(s.eom.coordinates[i]), pt.x[i]);
         m.insert(sid(s.eom.speeds[i]), pt.x[n + i]);
     }
-    for (k, &e) in s.eom.parameters.iter().enumerate() {
+    // parameters, then inputs: the order of the compiled parameter vector
+    for (k, &e) in s.eom.parameters.iter().chain(&s.eom.inputs).enumerate() {
         m.insert(sid(e), pt.p[k]);
     }
+    for (j, &z) in s.eom.added_states.iter().enumerate() {
+        m.insert(sid(z), pt.x[2 * n + j]);
+    }
     if let Some(ud) = ud {
-        for (i, &v) in ud.iter().enumerate() {
+        for (i, &v) in ud.iter().take(n).enumerate() {
             let u = s.ctx.symbol_id(s.eom.speeds[i]).expect("a symbol");
             let d = s.ctx.derivative_of_symbol(u, 1);
             m.insert(s.ctx.symbol_id(d).expect("a symbol"), v);
@@ -146,6 +158,7 @@ pub fn rhs_mismatches(s: &mut Session, rhs: &dyn Dynamics, pt: &Point) -> Vec<St
     let m = tree_eval(s, &mass, &vals);
     let f = tree_eval(s, &s.eom.forcing, &vals);
     let kin = tree_eval(s, &s.eom.kinematics, &vals);
+    let zd = tree_eval(s, &s.eom.added_rates, &vals);
     let speed_scale = pt.x[n..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let names = s.compiled.state_names();
     for i in 0..n {
@@ -172,6 +185,53 @@ pub fn rhs_mismatches(s: &mut Session, rhs: &dyn Dynamics, pt: &Point) -> Vec<St
                 dx[i],
                 kin[i]
             ));
+        }
+    }
+    let x_scale = pt.x.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    for (j, &z) in zd.iter().enumerate() {
+        let c = dx[2 * n + j];
+        if !within((c - z).abs(), RHS_TOL * z.abs().max(x_scale)) {
+            bad.push(format!(
+                "{} ({}): compiled {}' = {c} but its equation gives {z} at {pt:?}",
+                s.name(),
+                s.eom.method.name(),
+                names[2 * n + j]
+            ));
+        }
+    }
+    bad
+}
+
+/// Mismatches of the exact input matrix `B = ∂x'/∂w` (the inputs `w` are the last entries of
+/// the parameter vector) against central differences in the inputs, as
+/// [`jacobian_mismatches`] does for the states.
+pub fn input_matrix_mismatches(label: &str, sys: &CompiledSystem, pt: &Point) -> Vec<String> {
+    let m = sys.nstates();
+    let ni = sys.ninputs();
+    let np = pt.p.len() - ni;
+    let mut b = vec![0.0; m * ni];
+    sys.input_matrix_into(pt.t, &pt.x, &pt.p, &mut b);
+    let mut pp = pt.p.clone();
+    let mut bad = Vec::new();
+    for k in 0..ni {
+        let h = FD_STEP * pt.p[np + k].abs().max(1.0);
+        pp[np + k] = pt.p[np + k] + h;
+        let fp = sys.rhs(pt.t, &pt.x, &pp);
+        pp[np + k] = pt.p[np + k] - h;
+        let fm = sys.rhs(pt.t, &pt.x, &pp);
+        pp[np + k] = pt.p[np + k];
+        for i in 0..m {
+            let d = (fp[i] - fm[i]) / (2.0 * h);
+            let e = b[i * ni + k];
+            let row_max = b[i * ni..(i + 1) * ni]
+                .iter()
+                .fold(0.0f64, |a, v| a.max(v.abs()));
+            if !within((e - d).abs(), JAC_TOL * (e.abs() + row_max)) {
+                bad.push(format!(
+                    "{label}: B[{i}, {}] exact {e:e}, central differences {d:e} at {pt:?}",
+                    sys.input_names()[k]
+                ));
+            }
         }
     }
     bad
