@@ -167,6 +167,52 @@ impl<'a> TimePanel<'a> {
     }
 }
 
+/// Time-history panels with one unit each: `signals` (`(name, unit, values)`, values at
+/// `time` in s) grouped by unit in order of first appearance, one panel per unit with the
+/// vertical axis `quantity [unit]` (e.g. `coordinate [rad]`, `coordinate [m]`) and the
+/// panel title `title` (when one unit) or `title (unit)`. So states of different units are
+/// never drawn on one axis. Dimensionless signals (unit `""`, `"1"`, `"-"`) share one
+/// panel.
+pub fn time_panels_by_unit<'a>(
+    title: &str,
+    quantity: &str,
+    time: &'a [f64],
+    signals: &[(String, String, &'a [f64])],
+) -> Vec<TimePanel<'a>> {
+    let key = |u: &str| {
+        if crate::format::is_dimensionless(u) {
+            String::new()
+        } else {
+            u.trim().to_string()
+        }
+    };
+    let mut units: Vec<String> = Vec::new();
+    for (_, u, _) in signals {
+        let k = key(u);
+        if !units.contains(&k) {
+            units.push(k);
+        }
+    }
+    let several = units.len() > 1;
+    units
+        .into_iter()
+        .map(|unit| {
+            let panel_title = match (several, unit.is_empty()) {
+                (false, _) => title.to_string(),
+                (true, true) => format!("{title} (dimensionless)"),
+                (true, false) => format!("{title} ({unit})"),
+            };
+            let mut panel = TimePanel::new(panel_title, time, Axis::new(quantity, unit.clone()));
+            for (name, u, values) in signals {
+                if key(u) == unit {
+                    panel = panel.signal(name.clone(), values);
+                }
+            }
+            panel
+        })
+        .collect()
+}
+
 /// Plot time histories: one panel per [`TimePanel`], laid out `style.columns` per row (all
 /// in one row by default), to `path` (`.png` or `.svg`). Signals of the same name get the
 /// same colour in every panel; if all panels hold the same signals drawn the same way, one
@@ -501,6 +547,51 @@ mod tests {
         let svg = check_svg(&p, &["nonlinear", "linear", "pitch angle [rad]"]);
         assert_eq!(svg.matches("\nθ\n").count(), 1, "shared legend");
         no_leftover_temp_files(&dir);
+        cleanup(&dir);
+    }
+
+    #[test]
+    fn states_of_different_units_get_their_own_panels() {
+        // issue 9 item 12: pitch [rad] and plunge [m] were drawn on one axis.
+        let dir = temp_dir("plot-units");
+        let t: Vec<f64> = (0..=200).map(|i| i as f64 * 0.05).collect();
+        let theta = damped(&t, 6.0, 0.05, 0.0);
+        let h: Vec<f64> = damped(&t, 4.0, 0.03, 1.0)
+            .iter()
+            .map(|v| 0.02 * v)
+            .collect();
+        let beta = damped(&t, 5.0, 0.02, 0.5);
+        let n: Vec<f64> = t.iter().map(|_| 1.0).collect();
+        let signals = vec![
+            ("theta".to_string(), "rad".to_string(), theta.as_slice()),
+            ("h".to_string(), "m".to_string(), h.as_slice()),
+            ("beta".to_string(), " rad".to_string(), beta.as_slice()),
+            ("n".to_string(), "1".to_string(), n.as_slice()),
+        ];
+        let panels = time_panels_by_unit("coordinates", "coordinate", &t, &signals);
+        assert_eq!(panels.len(), 3);
+        let names =
+            |p: &TimePanel<'_>| p.signals.iter().map(|s| s.name.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&panels[0]), ["theta", "beta"]);
+        assert_eq!(panels[0].y_axis.text(), "coordinate [rad]");
+        assert_eq!(panels[0].title, "coordinates (rad)");
+        assert_eq!(names(&panels[1]), ["h"]);
+        assert_eq!(panels[1].y_axis.text(), "coordinate [m]");
+        assert_eq!(panels[2].y_axis.text(), "coordinate");
+        assert_eq!(panels[2].title, "coordinates (dimensionless)");
+        let one = time_panels_by_unit("speeds", "speed", &t, &signals[..1]);
+        assert_eq!((one.len(), one[0].title.as_str()), (1, "speeds"));
+        assert!(time_panels_by_unit("x", "x", &t, &[]).is_empty());
+        let p = dir.join("units.svg");
+        let style = PlotStyle {
+            columns: 2,
+            ..PlotStyle::default()
+        };
+        plot_time_history(&p, "pitch-plunge", &panels, &style).unwrap();
+        check_svg(
+            &p,
+            &["coordinate [rad]", "coordinate [m]", "coordinates (rad)"],
+        );
         cleanup(&dir);
     }
 

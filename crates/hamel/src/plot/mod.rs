@@ -12,6 +12,12 @@
 //!   scale centred on the neutral value (blue stable, red unstable), boundary curves drawn
 //!   over it, a colour bar and a legend.
 //!
+//! Helpers for the labels: axes read `name [unit]` ([`Axis::text`], bare when
+//! dimensionless); [`time_panels_by_unit`] puts signals of different units on panels of
+//! their own; [`mode_label`] names a swept mode (`mode 2 (3.1 Hz at start)`);
+//! [`one_root_per_pair`] picks the samples of a tracked eigenvalue for frequency / damping
+//! curves so a pair that goes real shows both roots.
+//!
 //! Text is set in Liberation Sans, embedded in the crate (`assets/LiberationSans-*.ttf`,
 //! SIL Open Font License 1.1, see `assets/LICENSE`) and registered with plotters' ab_glyph
 //! renderer, so plots render identically on a bare CI machine without system fonts. SVG
@@ -42,7 +48,9 @@ mod map;
 mod root_locus;
 
 pub(crate) use colour::Rgb;
-pub use lines::{plot_lines, plot_time_history, Curve, LinePanel, Signal, TimePanel};
+pub use lines::{
+    plot_lines, plot_time_history, time_panels_by_unit, Curve, LinePanel, Signal, TimePanel,
+};
 pub use map::{plot_stability_chart, ScalarGrid, StabilityChart};
 pub use root_locus::{
     plot_root_locus, RootColouring, RootLocus, RootLocusPoint, StabilityBoundary,
@@ -155,6 +163,42 @@ impl Default for PlotStyle {
     }
 }
 
+/// A legend label for a tracked mode of a sweep: `mode 2 (3.1 Hz at start)`, with
+/// `number` as shown to users (1-based) and the damped frequency at the first swept value
+/// in Hz (3 significant digits); `mode 3 (real root at start)` for a zero frequency and
+/// `mode 4` when it is not finite.
+pub fn mode_label(number: usize, start_frequency_hz: f64) -> String {
+    if !start_frequency_hz.is_finite() {
+        format!("mode {number}")
+    } else if start_frequency_hz == 0.0 {
+        format!("mode {number} (real root at start)")
+    } else {
+        format!(
+            "mode {number} ({} Hz at start)",
+            crate::format::fmt_sig(start_frequency_hz.abs(), 3)
+        )
+    }
+}
+
+/// The samples of one tracked eigenvalue to draw in frequency / damping plots, one curve
+/// per conjugate pair and per real root: `values` where `Im λ ≥ 0` (`imag`, same length),
+/// NaN (a gap) where `Im λ < 0`, since there the conjugate partner is drawn. `None` when
+/// the eigenvalue is in the lower half-plane at every finite sample (never drawn). So a
+/// pair that splits into two real roots shows both, from where it splits.
+pub fn one_root_per_pair(imag: &[f64], values: &[f64]) -> Option<Vec<f64>> {
+    assert_eq!(imag.len(), values.len(), "one imaginary part per sample");
+    let shown: Vec<f64> = imag
+        .iter()
+        .zip(values)
+        .map(|(&im, &v)| if im >= 0.0 { v } else { f64::NAN })
+        .collect();
+    shown
+        .iter()
+        .zip(imag)
+        .any(|(v, im)| v.is_finite() && im.is_finite())
+        .then_some(shown)
+}
+
 /// An axis: quantity name and unit (shown as `label [unit]`), optionally a fixed range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
@@ -187,9 +231,10 @@ impl Axis {
         self
     }
 
-    /// The text shown on the axis.
+    /// The text shown on the axis: `label [unit]`, or `label` alone when dimensionless
+    /// (unit `""`, `"1"` or `"-"`).
     pub fn text(&self) -> String {
-        if self.unit.is_empty() {
+        if crate::format::is_dimensionless(&self.unit) {
             self.label.clone()
         } else {
             format!("{} [{}]", self.label, self.unit)
@@ -475,6 +520,47 @@ mod tests {
     #[test]
     fn axis_text_has_units() {
         assert_eq!(Axis::time().text(), "t [s]");
+        assert_eq!(Axis::new("U", "m/s").text(), "U [m/s]");
         assert_eq!(Axis::new("damping ratio", "").text(), "damping ratio");
+        // issue 9 item 12: dimensionless stays bare, never `zeta [1]`
+        assert_eq!(Axis::new("zeta", "1").text(), "zeta");
+        assert_eq!(Axis::new("zeta", "-").text(), "zeta");
+    }
+
+    #[test]
+    fn mode_labels_say_which_mode() {
+        // issue 9 item 12: the sweep legend says which mode.
+        assert_eq!(mode_label(2, 3.0999), "mode 2 (3.1 Hz at start)");
+        assert_eq!(mode_label(1, 12.3456), "mode 1 (12.3 Hz at start)");
+        assert_eq!(mode_label(3, 0.0), "mode 3 (real root at start)");
+        assert_eq!(mode_label(4, f64::NAN), "mode 4");
+    }
+
+    #[test]
+    fn a_pair_that_goes_real_shows_both_roots() {
+        // λ = -1 ± sqrt(u - 2) for u = 0..4: a conjugate pair for u < 2, two real roots
+        // after. Tracked as two eigenvalues, the upper and the lower one.
+        let u = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let im_upper: Vec<f64> = u.iter().map(|&u: &f64| (2.0 - u).max(0.0).sqrt()).collect();
+        let im_lower: Vec<f64> = im_upper.iter().map(|v| -v).collect();
+        let re_upper: Vec<f64> = u
+            .iter()
+            .map(|&u: &f64| -1.0 + (u - 2.0).max(0.0).sqrt())
+            .collect();
+        let re_lower: Vec<f64> = u
+            .iter()
+            .map(|&u: &f64| -1.0 - (u - 2.0).max(0.0).sqrt())
+            .collect();
+        let up = one_root_per_pair(&im_upper, &re_upper).unwrap();
+        assert_eq!(up, re_upper, "the upper root is drawn everywhere");
+        let low = one_root_per_pair(&im_lower, &re_lower).unwrap();
+        assert!(
+            low[0].is_nan() && low[1].is_nan(),
+            "conjugate not drawn twice"
+        );
+        assert_eq!(&low[2..], &re_lower[2..], "the second real root is drawn");
+        // a conjugate that never becomes real is not drawn at all
+        assert!(one_root_per_pair(&[-1.0, -2.0], &[0.1, 0.2]).is_none());
+        assert!(one_root_per_pair(&[f64::NAN], &[0.1]).is_none());
     }
 }

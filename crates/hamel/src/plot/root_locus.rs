@@ -279,23 +279,12 @@ impl Figure for LocusFigure<'_, '_> {
             .filter(|p| p.real.is_finite() && p.imag.is_finite())
             .collect();
         if let RootColouring::Mode(_) = &l.colouring {
-            // One branch per mode and half-plane, so conjugate pairs are not joined.
-            let mut branches: Vec<(usize, bool)> =
-                finite.iter().map(|p| (p.mode, p.imag >= 0.0)).collect();
-            branches.sort_unstable();
-            branches.dedup();
-            for (m, upper) in branches {
-                let mut pts: Vec<&RootLocusPoint> = finite
-                    .iter()
-                    .copied()
-                    .filter(|p| p.mode == m && (p.imag >= 0.0) == upper)
-                    .collect();
-                pts.sort_by(|a, b| a.parameter.total_cmp(&b.parameter));
+            let thin = PlotStyle {
+                line_width: draw::thin(s),
+                ..s.clone()
+            };
+            for (m, pts) in branches(&finite) {
                 let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.real, p.imag)).collect();
-                let thin = PlotStyle {
-                    line_width: draw::thin(s),
-                    ..s.clone()
-                };
                 draw::draw_curve(&mut chart, &line, palette(m), LineKind::Solid, &thin)?;
             }
         }
@@ -330,6 +319,56 @@ impl Figure for LocusFigure<'_, '_> {
         }
         Ok(())
     }
+}
+
+/// The polylines joining the points of each mode in parameter order: one per mode and
+/// half-plane (upper, real axis, lower), so conjugates are not joined; where a mode has
+/// several roots at one parameter value in one half (a pair that went real, given one mode
+/// index), they are told apart by real part, the k-th from the left joined to the k-th,
+/// so both roots are drawn as lines of their own instead of a zigzag between them.
+fn branches<'p>(finite: &[&'p RootLocusPoint]) -> Vec<(usize, Vec<&'p RootLocusPoint>)> {
+    let half = |p: &RootLocusPoint| -> i8 {
+        if p.imag > 0.0 {
+            1
+        } else if p.imag < 0.0 {
+            -1
+        } else {
+            0
+        }
+    };
+    let mut keys: Vec<(usize, i8)> = finite.iter().map(|p| (p.mode, half(p))).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let mut out = Vec::new();
+    for (m, h) in keys {
+        let mut pts: Vec<&RootLocusPoint> = finite
+            .iter()
+            .copied()
+            .filter(|p| p.mode == m && half(p) == h)
+            .collect();
+        pts.sort_by(|a, b| {
+            a.parameter
+                .total_cmp(&b.parameter)
+                .then(a.real.total_cmp(&b.real))
+        });
+        // rank of each point among those of its parameter value
+        let mut ranked: Vec<Vec<&RootLocusPoint>> = Vec::new();
+        let mut i = 0;
+        while i < pts.len() {
+            let mut j = i;
+            while j < pts.len() && pts[j].parameter.total_cmp(&pts[i].parameter).is_eq() {
+                let k = j - i;
+                if ranked.len() <= k {
+                    ranked.push(Vec::new());
+                }
+                ranked[k].push(pts[j]);
+                j += 1;
+            }
+            i = j;
+        }
+        out.extend(ranked.into_iter().map(|b| (m, b)));
+    }
+    out
 }
 
 #[cfg(test)]
@@ -420,6 +459,52 @@ mod tests {
         let p = dir.join("multipliers.svg");
         plot_root_locus(&p, "Floquet multipliers", &fl, &PlotStyle::default()).unwrap();
         check_svg(&p, &["Re(μ)", "mode 0"]);
+        cleanup(&dir);
+    }
+
+    #[test]
+    fn a_pair_given_one_mode_that_goes_real_is_two_branches() {
+        // issue 9 item 12: λ = -1 ± sqrt(u - 2), one mode index for the pair. Before, both
+        // real roots were joined into one zigzag line between them.
+        let mut pts = Vec::new();
+        for k in 0..=8 {
+            let u = k as f64 * 0.5;
+            let d = u - 2.0;
+            let (a, b) = if d < 0.0 {
+                ((-1.0, (-d).sqrt()), (-1.0, -(-d).sqrt()))
+            } else {
+                ((-1.0 + d.sqrt(), 0.0), (-1.0 - d.sqrt(), 0.0))
+            };
+            for (re, im) in [a, b] {
+                pts.push(RootLocusPoint {
+                    real: re,
+                    imag: im,
+                    parameter: u,
+                    mode: 0,
+                });
+            }
+        }
+        let finite: Vec<&RootLocusPoint> = pts.iter().collect();
+        let bs = branches(&finite);
+        let total: usize = bs.iter().map(|(_, b)| b.len()).sum();
+        assert_eq!(total, pts.len(), "every root is on a branch");
+        for (_, b) in &bs {
+            for w in b.windows(2) {
+                assert!(w[0].parameter < w[1].parameter, "one point per value");
+            }
+        }
+        // upper, lower, and two on the real axis: the left root and the right root
+        let real: Vec<_> = bs.iter().filter(|(_, b)| b[0].imag == 0.0).collect();
+        assert_eq!((bs.len(), real.len()), (4, 2));
+        assert!(real[0].1.iter().all(|p| p.real <= -1.0));
+        assert!(real[1].1.iter().all(|p| p.real >= -1.0));
+        assert_eq!(real[1].1.last().unwrap().real, 2f64.sqrt() - 1.0);
+        // drawn by mode without error
+        let dir = temp_dir("plot-rl-real");
+        let p = dir.join("split.svg");
+        let locus = RootLocus::new(&pts, RootColouring::Mode(vec!["pair".into()]));
+        plot_root_locus(&p, "split", &locus, &PlotStyle::default()).unwrap();
+        check_svg(&p, &["pair"]);
         cleanup(&dir);
     }
 
