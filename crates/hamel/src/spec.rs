@@ -264,6 +264,42 @@ pub fn parse_quantity_assignments(
         .collect()
 }
 
+/// `name=value [unit]` converted to SI by `hamel_mech::units`: `U=50 km/h` gives
+/// (`U`, 13.89 m/s). `declared(name)` is the unit the model declares for `name` (`None`:
+/// none declared). A bare value is in the declared unit, as in model files (so it is SI
+/// when none is declared); a given unit must have the declared unit's dimension and is
+/// converted by its factor. The value may be an expression (`2*pi`, `1/4 rad`).
+pub fn parse_assignment_si(
+    what: &str,
+    s: &str,
+    declared: &dyn Fn(&str) -> Option<String>,
+) -> Result<(String, f64), SpecError> {
+    let (name, value, unit) = parse_quantity_assignment(what, s)?;
+    let decl = declared(&name);
+    let si = hamel_mech::units::value_to_si(value, unit.as_deref(), decl.as_deref(), &name)
+        .map_err(|e| err(what, s, e))?;
+    if !si.is_finite() {
+        return Err(err(
+            what,
+            s,
+            format!("is {si} in SI, expected a finite number"),
+        ));
+    }
+    Ok((name, si))
+}
+
+/// Several `name=value [unit]` items in SI (see [`parse_assignment_si`]).
+pub fn parse_assignments_si(
+    what: &str,
+    items: &[String],
+    declared: &dyn Fn(&str) -> Option<String>,
+) -> Result<Vec<(String, f64)>, SpecError> {
+    items
+        .iter()
+        .map(|s| parse_assignment_si(what, s, declared))
+        .collect()
+}
+
 /// `name=lo:hi` with `lo < hi`.
 pub fn parse_interval(what: &str, s: &str) -> Result<(String, f64, f64), SpecError> {
     let (name, spec) = split_assignment(what, s)?;
@@ -400,5 +436,52 @@ mod tests {
         let all = parse_quantity_assignments("--set", &["m=2".into(), "c=3 N s/m".into()]);
         assert_eq!(all.unwrap()[1].2.as_deref(), Some("N s/m"));
         assert!(parse_quantity_assignment("--set", "U").is_err());
+    }
+
+    #[test]
+    fn assignments_convert_to_si() {
+        // issue 9 item 1: `--set U=50 km/h` must not be read as 50 m/s.
+        let declared = |n: &str| match n {
+            "U" => Some("m/s".to_string()),
+            "theta0" => Some("rad".to_string()),
+            "V" => Some("km/h".to_string()),
+            _ => None,
+        };
+        let (n, v) = parse_assignment_si("--set", "U=50 km/h", &declared).unwrap();
+        assert_eq!(n, "U");
+        // 1 km/h = 1000 m / 3600 s
+        assert!((v - 50.0 * 1000.0 / 3600.0).abs() < 1e-12, "{v}");
+        let (_, v) = parse_assignment_si("--set", "theta0=5 deg", &declared).unwrap();
+        assert!(
+            (v - 5.0 * std::f64::consts::PI / 180.0).abs() < 1e-15,
+            "{v}"
+        );
+        let (_, v) = parse_assignment_si("--set", "U=2*pi", &declared).unwrap();
+        assert_eq!(
+            v,
+            2.0 * std::f64::consts::PI,
+            "a bare value is in the declared unit"
+        );
+        let (_, v) = parse_assignment_si("--set", "V=36", &declared).unwrap();
+        assert!(
+            (v - 10.0).abs() < 1e-12,
+            "bare value in the declared km/h: {v}"
+        );
+        let (_, v) = parse_assignment_si("--set", "c=3 kN", &declared).unwrap();
+        assert_eq!(v, 3000.0, "no declared unit: the given one converts");
+        let e = parse_assignment_si("--set", "U=50 kg", &declared)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--set `U=50 kg`") && e.contains("same kind"),
+            "{e}"
+        );
+        let e = parse_assignment_si("--set", "U=50 furlong", &declared)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("furlong"), "{e}");
+        let all =
+            parse_assignments_si("--set", &["U=36 km/h".into(), "m=2".into()], &declared).unwrap();
+        assert!((all[0].1 - 10.0).abs() < 1e-12 && all[1] == ("m".to_string(), 2.0));
     }
 }
