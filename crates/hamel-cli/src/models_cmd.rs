@@ -1,5 +1,6 @@
 //! `hamel models`: the built-in models with their coordinates, parameters (value, unit,
-//! meaning) and sources.
+//! meaning) and sources; `hamel models NAME --toml` prints a built-in's model file, a starting
+//! point for one's own.
 
 use clap::Args;
 use hamel_mech::builtin::BUILTINS;
@@ -11,6 +12,10 @@ use std::error::Error;
 pub struct ModelsArgs {
     /// Show only this model.
     pub name: Option<String>,
+    /// Print the model file (TOML) of the built-in NAME instead of its summary; save it with
+    /// `hamel models NAME --toml > my-model.toml` and edit it.
+    #[arg(long, requires = "name")]
+    pub toml: bool,
 }
 
 fn describe(m: &Model) -> String {
@@ -48,6 +53,40 @@ fn describe(m: &Model) -> String {
             .unwrap_or_default();
         out.push_str(&format!("    {} = {v}{u}{doc}\n", p.name));
     }
+    for (title, items) in [
+        (
+            "inputs",
+            m.inputs
+                .iter()
+                .map(|i| (i.name.clone(), i.value, i.unit.clone(), i.doc.clone()))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "states",
+            m.states
+                .iter()
+                .map(|z| {
+                    (
+                        format!("{}' = {}", z.name, z.rate.text),
+                        None,
+                        z.unit.clone(),
+                        z.doc.clone(),
+                    )
+                })
+                .collect(),
+        ),
+    ] {
+        if items.is_empty() {
+            continue;
+        }
+        out.push_str(&format!("  {title}:\n"));
+        for (name, v, u, doc) in items {
+            let v = v.map(|v| format!(" = {v}")).unwrap_or_default();
+            let u = u.map(|u| format!(" [{u}]")).unwrap_or_default();
+            let doc = doc.map(|d| format!("  {d}")).unwrap_or_default();
+            out.push_str(&format!("    {name}{v}{u}{doc}\n"));
+        }
+    }
     let mut methods = vec!["lagrange", "whittaker"];
     if !m.masses.is_empty() {
         methods.push("olsen");
@@ -68,6 +107,10 @@ pub fn run(args: ModelsArgs) -> Result<(), Box<dyn Error>> {
             continue;
         }
         found = true;
+        if args.toml {
+            print!("{}", b.toml);
+            return Ok(());
+        }
         let m = Model::from_toml(b.toml, b.name)?;
         out.push_str(&describe(&m));
         out.push('\n');

@@ -1,0 +1,38 @@
+//! `hamel models NAME --toml` prints the built-in's model file.
+
+use std::process::Command;
+
+fn hamel(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hamel"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.success(),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+#[test]
+fn toml_prints_the_built_in_model_file_which_reads_back() {
+    for b in hamel_mech::builtin::BUILTINS {
+        let (ok, out, err) = hamel(&["models", b.name, "--toml"]);
+        assert!(ok, "{}: {err}", b.name);
+        assert_eq!(out, b.toml, "{}: the file verbatim", b.name);
+        let m = hamel_mech::Model::from_toml(&out, b.name).expect("reads back");
+        assert_eq!(m.name, b.name);
+    }
+}
+
+#[test]
+fn toml_needs_a_known_name() {
+    let (ok, _, err) = hamel(&["models", "--toml"]);
+    assert!(!ok && err.contains("NAME"), "{err}");
+    let (ok, _, err) = hamel(&["models", "no-such-model", "--toml"]);
+    assert!(
+        !ok && err.contains("no built-in model `no-such-model`"),
+        "{err}"
+    );
+    assert!(err.contains("sprung-pendulum"), "{err}");
+}
