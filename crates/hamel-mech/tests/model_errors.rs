@@ -194,3 +194,34 @@ fn unit_problems_are_listed_with_the_others_in_line_order() {
     let b = e.find("inconsistent units").expect("units listed");
     assert!(a < b, "line order: {e}");
 }
+
+#[test]
+fn a_point_mass_that_is_not_positive_is_refused_naming_it() {
+    let src = format!(
+        "{GOOD}[[masses]]\nmass = \"m\"\nposition = [\"x\", \"0\", \"0\"]\n[[masses]]\nmass = \"m - 1\"\nposition = [\"0\", \"x\", \"0\"]\n"
+    );
+    for (m, bad) in [(-50.0, "-50 kg with m = -50"), (0.0, "0 kg with m = 0")] {
+        let opts = BuildOptions {
+            set: vec![("m".into(), m)],
+            ..Default::default()
+        };
+        let e = build_err_with(&src, &opts);
+        assert!(
+            e.contains("line 9, `masses[1].mass`")
+                && e.contains(&format!("the point mass `m` is {bad}")),
+            "{e}"
+        );
+        // the second mass, m - 1, is not positive either
+        assert!(e.contains("masses[2].mass") && e.contains("`m - 1`"), "{e}");
+    }
+    // m = 1 makes the second mass zero: only it is named
+    let opts = BuildOptions {
+        set: vec![("m".into(), 1.0)],
+        ..Default::default()
+    };
+    let e = build_err_with(&src, &opts);
+    assert!(
+        !e.contains("masses[1]") && e.contains("line 12, `masses[2].mass`"),
+        "{e}"
+    );
+}

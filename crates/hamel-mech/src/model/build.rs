@@ -793,6 +793,46 @@ impl Model {
                 }
             }
         }
+        // Point masses must be positive at the parameter values (a zero or negative mass makes
+        // the mass matrix singular or indefinite: every result would be meaningless).
+        for (&i, pm) in mass_index.iter().zip(&masses) {
+            let params = &b.params;
+            let value = b.ctx.eval(pm.mass, &|s| {
+                params
+                    .iter()
+                    .find(|p| b.ctx.symbol_id(p.symbol) == Some(s))
+                    .and_then(|p| p.value)
+            });
+            let Ok(v) = value else { continue }; // a parameter without a value: reported above
+            if v > 0.0 && v.is_finite() {
+                continue;
+            }
+            let m = &self.masses[i];
+            let used: Vec<String> = b
+                .ctx
+                .free_symbols(pm.mass)
+                .into_iter()
+                .filter_map(|s| {
+                    let p = params
+                        .iter()
+                        .find(|p| b.ctx.symbol_id(p.symbol) == Some(s))?;
+                    Some(format!("{} = {}", p.name, p.value?))
+                })
+                .collect();
+            let with = if used.is_empty() {
+                String::new()
+            } else {
+                format!(" with {}", used.join(", "))
+            };
+            b.problem(
+                m.line,
+                &format!("masses[{}].mass", i + 1),
+                format!(
+                    "the point mass `{}` is {v} kg{with}: a mass must be positive (check the values given with --set)",
+                    m.mass
+                ),
+            );
+        }
         if !b.problems.is_empty() {
             b.problems.sort_by_key(|p| p.line.unwrap_or(usize::MAX));
             return Err(MechError::problems(&self.name, b.problems));
