@@ -828,7 +828,7 @@ impl Model {
                 m.line,
                 &format!("masses[{}].mass", i + 1),
                 format!(
-                    "the point mass `{}` is {v} kg{with}: a mass must be positive (check the values given with --set)",
+                    "the point mass `{}` is {v} kg{with}: a mass must be positive, else the mass matrix is not positive definite (check the values given with --set)",
                     m.mass
                 ),
             );
