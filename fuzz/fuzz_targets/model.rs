@@ -30,9 +30,6 @@ fuzz_target!(|data: &[u8]| {
     let Ok(model) = Model::from_toml(src, "fuzz") else {
         return;
     };
-    if known_panic(&model) {
-        return;
-    }
     let mut ctx = Context::new();
     let Ok(sys) = model.build(&mut ctx, &BuildOptions::default()) else {
         return;
@@ -44,22 +41,3 @@ fuzz_target!(|data: &[u8]| {
         let _ = derive(&mut ctx, &sys, method);
     }
 });
-
-/// Inputs that hit a panic already reported (`findings/panic-coordinate-*.toml`): a coordinate
-/// whose name is refused (`1x`, `t`) while some coordinate has a unit indexes past the accepted
-/// coordinates in `Model::build`'s unit check. Skipped so that the fuzzer finds other things;
-/// remove once `build` reports these as problems.
-fn known_panic(model: &Model) -> bool {
-    let valid = |s: &str| {
-        let mut ch = s.chars();
-        s != "t"
-            && matches!(ch.next(), Some(c) if c.is_alphabetic() || c == '_')
-            && ch.all(|c| c.is_alphanumeric() || c == '_')
-    };
-    let cs = &model.coordinates;
-    let refused = cs
-        .iter()
-        .enumerate()
-        .any(|(i, c)| !valid(&c.name) || cs[..i].iter().any(|d| d.name == c.name));
-    refused && cs.iter().any(|c| c.unit.is_some())
-}

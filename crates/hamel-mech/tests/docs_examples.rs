@@ -105,6 +105,14 @@ fn every_key_of_the_schema_is_in_an_example() {
                 .to_string(),
         ),
         (
+            "[inputs] entry",
+            format!("{base}[inputs]\nu = {{ value = 1.0, zzz_unknown = 1 }}\n"),
+        ),
+        (
+            "[states] entry",
+            format!("{base}[states]\nz = {{ rate = \"-z\", zzz_unknown = 1 }}\n"),
+        ),
+        (
             "[[loads]]",
             format!("{base}[[loads]]\nforce = [\"0\", \"0\", \"0\"]\nzzz_unknown = 1\n"),
         ),
@@ -140,4 +148,29 @@ fn every_key_of_the_schema_is_in_an_example() {
         "keys of the schema with no example in docs/model-file.md: {}",
         missing.join(", ")
     );
+}
+
+/// The values the units section says its example converts to (exact by definition: NIST SP 811,
+/// Appendix B: 1 ft = 0.3048 m, 1 km/h = 1/3.6 m/s, 1 deg = pi/180 rad).
+#[test]
+fn the_units_example_converts_as_the_reference_says() {
+    let (line, src) = toml_blocks(DOC)
+        .into_iter()
+        .find(|(_, b)| b.contains("name = \"units-tour\""))
+        .expect("the units example");
+    let model = Model::from_toml(&src, "units-tour").expect("reads");
+    let mut ctx = Context::new();
+    let sys = model
+        .build(&mut ctx, &BuildOptions::default())
+        .unwrap_or_else(|e| panic!("block at line {line}: {e}"));
+    let value = |n: &str| sys.parameter(n).and_then(|p| p.value).expect(n);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+    assert!(close(value("U"), 20.0), "U = {}", value("U"));
+    assert!(close(value("L"), 3.0 * 0.3048), "L = {}", value("L"));
+    assert!(
+        close(value("a0"), 5.0 * std::f64::consts::PI / 180.0),
+        "a0 = {}",
+        value("a0")
+    );
+    assert!(close(value("m"), 3.0), "m = {}", value("m"));
 }
