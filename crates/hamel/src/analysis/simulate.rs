@@ -12,7 +12,9 @@
 //! | `divergence_bound` | f64 | 1e12 | `|x_i|` beyond which the motion is declared divergent |
 
 use super::{check_option, AnalysisError};
-use crate::plot::{plot_time_history, Axis, LineKind, PlotStyle, Signal, TimePanel};
+use crate::plot::{
+    plot_time_history, time_panels_by_unit, Axis, LineKind, PlotStyle, Signal, TimePanel,
+};
 use crate::results::{OutputDir, Table};
 use crate::session::Session;
 use hamel_num::ode::{Dop853, Dopri5, Integrator, OdeOptions, OdeStats, Output, Radau5};
@@ -152,6 +154,8 @@ pub struct Simulation {
     /// Final time reached (s) and state there.
     pub t_final: f64,
     pub x_final: Vec<f64>,
+    /// Degrees of freedom: the states are `n` coordinates, `n` speeds, then the added states.
+    pub ndof: usize,
     #[serde(skip)]
     pub stats: OdeStats,
 }
@@ -291,6 +295,7 @@ pub fn simulate(
         constraint_forces,
         t_final: sol.t_final,
         x_final: sol.x_final,
+        ndof: sys.ndof(),
         stats: sol.stats,
     })
 }
@@ -363,47 +368,37 @@ impl Simulation {
     /// in panels side by side).
     pub fn write(&self, out: &OutputDir, stem: &str) -> Result<(), AnalysisError> {
         out.write_csv(&format!("{stem}.csv"), &self.table())?;
-        let n = self.state_names.len() / 2;
-        let series: Vec<Vec<f64>> = (0..2 * n).map(|i| self.series(i)).collect();
+        let n = self.ndof;
+        let series: Vec<Vec<f64>> = (0..self.state_names.len())
+            .map(|i| self.series(i))
+            .collect();
         let forces: Vec<Vec<f64>> = (0..self.constraint_names.len())
             .map(|i| self.constraint_series(i))
             .collect();
-        let unit_of = |idx: std::ops::Range<usize>| -> String {
-            let us: Vec<&String> = self.state_units[idx].iter().collect();
-            if us.iter().all(|u| *u == us[0]) {
-                us.first().map(|u| u.to_string()).unwrap_or_default()
-            } else {
-                String::new()
-            }
+        // one panel per unit within each group: coordinates, speeds, added states
+        let group = |idx: std::ops::Range<usize>| -> Vec<(String, String, &[f64])> {
+            idx.map(|i| {
+                (
+                    self.state_names[i].clone(),
+                    self.state_units.get(i).cloned().unwrap_or_default(),
+                    series[i].as_slice(),
+                )
+            })
+            .collect()
         };
-        let mut panels = vec![
-            TimePanel {
-                title: "coordinates".into(),
-                time: &self.t,
-                time_axis: Axis::time(),
-                y_axis: Axis::new("coordinate", unit_of(0..n)),
-                signals: (0..n)
-                    .map(|i| Signal {
-                        name: self.state_names[i].clone(),
-                        values: &series[i],
-                        kind: LineKind::Solid,
-                    })
-                    .collect(),
-            },
-            TimePanel {
-                title: "speeds".into(),
-                time: &self.t,
-                time_axis: Axis::time(),
-                y_axis: Axis::new("speed", unit_of(n..2 * n)),
-                signals: (n..2 * n)
-                    .map(|i| Signal {
-                        name: self.state_names[i].clone(),
-                        values: &series[i],
-                        kind: LineKind::Solid,
-                    })
-                    .collect(),
-            },
-        ];
+        let mut panels = time_panels_by_unit("coordinates", "coordinate", &self.t, &group(0..n));
+        panels.extend(time_panels_by_unit(
+            "speeds",
+            "speed",
+            &self.t,
+            &group(n..2 * n),
+        ));
+        panels.extend(time_panels_by_unit(
+            "added states",
+            "state",
+            &self.t,
+            &group(2 * n..self.state_names.len()),
+        ));
         if !forces.is_empty() {
             panels.push(TimePanel {
                 title: "constraint forces".into(),
