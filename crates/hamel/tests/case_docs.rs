@@ -6,6 +6,7 @@
 use hamel::analysis::floquet::FloquetSettings;
 use hamel::analysis::modes::ModesSettings;
 use hamel::analysis::simulate::SimulateOptions;
+use hamel::analysis::trim::TrimSettings;
 use hamel::case::{
     fields_of, AnalysisSpec, BoundaryCurveEntry, BoundarySpec, Case, ChartSpec, CompareSpec,
     LinearFormSpec, RunEntry, Setup, SweepSpec, KINDS,
@@ -115,7 +116,7 @@ fn used(examples: &[String], key: &str) -> bool {
 #[test]
 fn every_key_of_the_schema_is_in_an_example() {
     let examples: Vec<String> = toml_blocks(DOC).into_iter().map(|b| b.1).collect();
-    let tables: [(&str, &[&str]); 12] = [
+    let tables: [(&str, &[&str]); 13] = [
         ("case", &["name", "description", "analysis", "kind"]),
         ("setup", fields_of::<Setup>()),
         ("simulate", fields_of::<SimulateOptions>()),
@@ -126,6 +127,7 @@ fn every_key_of_the_schema_is_in_an_example() {
         ("chart", fields_of::<ChartSpec>()),
         ("boundary_curve", fields_of::<BoundaryCurveEntry>()),
         ("linear_form", fields_of::<LinearFormSpec>()),
+        ("trim", fields_of::<TrimSettings>()),
         ("compare", fields_of::<CompareSpec>()),
         ("compare run", fields_of::<RunEntry>()),
     ];
