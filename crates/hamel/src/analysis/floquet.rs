@@ -218,22 +218,9 @@ impl StabilityPoint for FloquetReport {
     fn metric_name() -> &'static str {
         "log_max_multiplier"
     }
+    /// The critical root is the first of [`StabilityPoint::root_metrics`].
     fn classify(&self) -> Crossing {
-        let crit = self
-            .result
-            .multipliers
-            .iter()
-            .map(|&z| Complex::from(z))
-            .max_by(|a, b| a.abs().total_cmp(&b.abs()))
-            .unwrap_or_default();
-        let kind = classify_multiplier(crit.re, crit.im, 1e-4 * crit.abs().max(1.0));
-        // the response frequency of the critical Floquet solution: arg(μ)/T (π/T for a −1
-        // multiplier: period doubling)
-        let w = crit.im.atan2(crit.re).abs() / self.result.period;
-        Crossing {
-            kind,
-            frequency_rad_s: Some(w),
-        }
+        self.classify_root(0)
     }
     fn root_metrics(&self) -> Vec<f64> {
         let margin = self.multiplier_tolerance.ln_1p();

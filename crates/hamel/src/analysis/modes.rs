@@ -215,26 +215,9 @@ impl StabilityPoint for ModesReport {
     fn metric_name() -> &'static str {
         "max_growth_rate"
     }
+    /// The critical root is the first of [`StabilityPoint::root_metrics`].
     fn classify(&self) -> Crossing {
-        let crit = self
-            .result
-            .modes
-            .iter()
-            .max_by(|a, b| a.eigenvalue.re.total_cmp(&b.eigenvalue.re));
-        match crit {
-            Some(c) if c.is_real => Crossing {
-                kind: BoundaryKind::Divergence,
-                frequency_rad_s: Some(0.0),
-            },
-            Some(c) => Crossing {
-                kind: BoundaryKind::Flutter,
-                frequency_rad_s: Some(c.eigenvalue.im.abs()),
-            },
-            None => Crossing {
-                kind: BoundaryKind::Unclassified,
-                frequency_rad_s: None,
-            },
-        }
+        self.classify_root(0)
     }
     fn root_metrics(&self) -> Vec<f64> {
         let mut v: Vec<f64> = self
